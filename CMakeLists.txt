@@ -1,0 +1,42 @@
+cmake_minimum_required(VERSION 3.20)
+project(seeddem VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SEEDDEM_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(SEEDDEM_BUILD_BENCHMARKS "Build the benchmark executable" ON)
+option(SEEDDEM_WERROR "Treat warnings as errors (CI)" OFF)
+option(SEEDDEM_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+option(SEEDDEM_NATIVE "Compile for the host CPU (-march=native)" OFF)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+
+# Common compile settings for every seeddem target.
+add_library(seeddem_options INTERFACE)
+target_compile_options(seeddem_options INTERFACE -Wall -Wextra -Wpedantic)
+if(SEEDDEM_WERROR)
+  target_compile_options(seeddem_options INTERFACE -Werror)
+endif()
+if(SEEDDEM_SANITIZE)
+  target_compile_options(seeddem_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
+  target_link_options(seeddem_options INTERFACE -fsanitize=address,undefined)
+endif()
+if(SEEDDEM_NATIVE)
+  target_compile_options(seeddem_options INTERFACE -march=native)
+endif()
+
+add_subdirectory(dem)
+add_subdirectory(geometry)
+add_subdirectory(metering)
+
+if(SEEDDEM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,5 @@
+file(GLOB SEEDDEM_DEM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_library(seeddem_dem STATIC ${SEEDDEM_DEM_SOURCES})
+add_library(seeddem::dem ALIAS seeddem_dem)
+target_include_directories(seeddem_dem PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(seeddem_dem PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE seeddem_options)

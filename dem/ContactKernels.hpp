@@ -1,0 +1,175 @@
+#pragma once
+// Stateless contact-law kernels. Each function is one slot of the composed
+// Hertz–Mindlin (no slip) model as EDEM documents it (DESIGN.md, "Physics
+// reference"); unit tests call them directly. Units: m, kg, s, N, Pa.
+#include "dem/ContactModel.hpp"
+#include "dem/MaterialTable.hpp"
+#include "dem/Types.hpp"
+
+#include <cmath>
+
+namespace seeddem::dem::kernels {
+
+inline constexpr double kSqrt5over6 = 0.9128709291752768;  // sqrt(5/6)
+
+/// Hertz normal elastic force magnitude Fn = 4/3 E* sqrt(R*) d^(3/2) [N].
+inline double hertzForce(double E_star, double R_star, double overlap) {
+  return (4.0 / 3.0) * E_star * std::sqrt(R_star) * overlap * std::sqrt(overlap);
+}
+/// Hertz tangent normal stiffness Sn = dFn/dd = 2 E* sqrt(R* d) [N/m].
+inline double hertzStiffness(double E_star, double R_star, double overlap) {
+  return 2.0 * E_star * std::sqrt(R_star * overlap);
+}
+/// Mindlin no-slip tangential stiffness St = 8 G* sqrt(R* d) [N/m].
+inline double mindlinStiffness(double G_star, double R_star, double overlap) {
+  return 8.0 * G_star * std::sqrt(R_star * overlap);
+}
+/// Damping coefficient gamma = -2 sqrt(5/6) beta sqrt(S m*) >= 0 [kg/s]
+/// (Tsuji et al. 1992 form as in EDEM; beta <= 0 from e).
+inline double dampingCoefficient(double beta, double stiffness, double m_star) {
+  return -2.0 * kSqrt5over6 * beta * std::sqrt(stiffness * m_star);
+}
+/// beta = ln e / sqrt(ln^2 e + pi^2).
+inline double betaFromRestitution(double e) {
+  const double l = std::log(e);
+  return l / std::sqrt(l * l + 9.869604401089358);
+}
+
+/// Everything one contact evaluation needs. Index i is the sphere/body the
+/// returned force acts on; j is the partner (or a wall: inv masses 0).
+struct ContactInput {
+  Vec3 n;              ///< unit normal from j to i
+  double overlap;      ///< [m] > 0
+  Vec3 v_rel;          ///< velocity of i's material minus j's at the contact point [m/s]
+  double R_star;       ///< effective radius of the two spheres [m]
+  double m_star;       ///< effective mass of the two bodies [kg]
+  double lever_i;      ///< |contact point - centre of mass of body i| [m]
+  double lever_j;      ///< same for body j (unused for walls)
+  Vec3 omega_i, omega_j;  ///< body angular velocities (world) [rad/s]; wall: its own
+  double R_roll;       ///< rolling radius R_r = ri rj/(ri+rj) (wall: ri) [m]
+  double I_roll;       ///< effective rotational inertia for EPSD damping [kg m^2]
+  bool j_is_wall;
+  double dt;           ///< [s]
+};
+
+/// Per-contact history carried between steps.
+struct ContactHistory {
+  Vec3 shear = Vec3::Zero();  ///< tangential spring displacement [m]
+  Vec3 roll = Vec3::Zero();   ///< EPSD spring torque [N m]
+};
+
+struct ContactResult {
+  double fn = 0.0;                    ///< total normal force magnitude (>= 0) [N]
+  Vec3 normal_force = Vec3::Zero();   ///< on i [N]
+  Vec3 tangential_force = Vec3::Zero();  ///< on i [N]
+  Vec3 roll_torque_i = Vec3::Zero();  ///< rolling torque on body i [N m]
+  Vec3 roll_torque_j = Vec3::Zero();  ///< rolling torque on body j [N m]
+};
+
+/// Normal slot: Hertz elastic + Tsuji damping, no attraction (Fn >= 0).
+inline double normalForce(const PairConstants& pc, const ContactInput& c, double vn, double* Sn_out) {
+  const double Sn = hertzStiffness(pc.E_star, c.R_star, c.overlap);
+  const double fe = hertzForce(pc.E_star, c.R_star, c.overlap);
+  const double fd = -dampingCoefficient(pc.beta, Sn, c.m_star) * vn;
+  *Sn_out = Sn;
+  const double f = fe + fd;
+  return f > 0.0 ? f : 0.0;
+}
+
+/// Tangential slot: Mindlin no-slip spring with history, Tsuji damping and
+/// Coulomb limit mu_s Fn. The spring is first rotated into the current
+/// tangent plane (magnitude kept), then incremented by vt dt. When sliding,
+/// the spring is scaled back to the Coulomb limit and damping dropped.
+inline Vec3 tangentialForce(const PairConstants& pc, const ContactInput& c, const Vec3& vt, double fn,
+                            Vec3& shear) {
+  const double mag0 = shear.norm();
+  if (mag0 > 0.0) {
+    shear -= shear.dot(c.n) * c.n;
+    const double mag1 = shear.norm();
+    if (mag1 > 0.0) shear *= mag0 / mag1;
+  }
+  shear += vt * c.dt;
+  const double St = mindlinStiffness(pc.G_star, c.R_star, c.overlap);
+  const Vec3 f_spring = -St * shear;
+  const double f_max = pc.params.static_friction * fn;
+  const double fs = f_spring.norm();
+  if (fs > f_max) {
+    if (fs > 0.0) {
+      shear *= f_max / fs;
+      return f_spring * (f_max / fs);
+    }
+    return Vec3::Zero();
+  }
+  const Vec3 f = f_spring - dampingCoefficient(pc.beta, St, c.m_star) * vt;
+  // Damping must not push the total beyond the Coulomb limit.
+  const double fm = f.norm();
+  if (fm > f_max && fm > 0.0) return f * (f_max / fm);
+  return f;
+}
+
+/// Rolling slot. Returns torques on i and j.
+inline void rollingTorque(const PairConstants& pc, const ContactInput& c, double fn, double Sn,
+                          Vec3& roll, Vec3& ti, Vec3& tj) {
+  const double mu_r = pc.params.rolling_friction;
+  ti.setZero();
+  tj.setZero();
+  if (mu_r == 0.0 || fn == 0.0) return;
+  constexpr double kTiny = 1e-12;  // [rad/s] below this a direction is undefined
+  switch (pc.params.rolling_model) {
+    case RollingModel::None:
+      return;
+    case RollingModel::Standard: {
+      // EDEM standard: each body feels -mu_r Fn R_i w_i/|w_i| with its own w.
+      const double wi = c.omega_i.norm();
+      if (wi > kTiny) ti = -mu_r * fn * c.lever_i * c.omega_i / wi;
+      if (!c.j_is_wall) {
+        const double wj = c.omega_j.norm();
+        if (wj > kTiny) tj = -mu_r * fn * c.lever_j * c.omega_j / wj;
+      }
+      return;
+    }
+    case RollingModel::Rvd: {
+      Vec3 w = c.omega_i - c.omega_j;
+      w -= w.dot(c.n) * c.n;  // rolling part only (twist excluded)
+      const double wm = w.norm();
+      if (wm > kTiny) ti = -mu_r * fn * c.R_roll * w / wm;
+      tj = -ti;
+      return;
+    }
+    case RollingModel::Epsd: {
+      // Ai et al. (2011) model C: k_r = 2.25 k_n mu_r^2 R_r^2, |M_k| <= mu_r R_r Fn,
+      // damping C_r = eta_r 2 sqrt(I_r k_r), switched off at full mobilisation.
+      Vec3 w = c.omega_i - c.omega_j;
+      w -= w.dot(c.n) * c.n;
+      roll -= roll.dot(c.n) * c.n;
+      const double kr = 2.25 * Sn * mu_r * mu_r * c.R_roll * c.R_roll;
+      roll -= kr * w * c.dt;
+      const double m_max = mu_r * c.R_roll * fn;
+      const double rm = roll.norm();
+      if (rm > m_max) {
+        roll *= m_max / rm;
+        ti = roll;
+      } else {
+        const double cr = pc.params.rolling_damping * 2.0 * std::sqrt(c.I_roll * kr);
+        ti = roll - cr * w;
+      }
+      tj = -ti;
+      return;
+    }
+  }
+}
+
+/// The composed law: normal -> damping -> tangential -> rolling.
+inline ContactResult evaluate(const PairConstants& pc, const ContactInput& c, ContactHistory& h) {
+  ContactResult r;
+  const double vn = c.v_rel.dot(c.n);
+  const Vec3 vt = c.v_rel - vn * c.n;
+  double Sn = 0.0;
+  r.fn = normalForce(pc, c, vn, &Sn);
+  r.normal_force = r.fn * c.n;
+  r.tangential_force = tangentialForce(pc, c, vt, r.fn, h.shear);
+  rollingTorque(pc, c, r.fn, Sn, h.roll, r.roll_torque_i, r.roll_torque_j);
+  return r;
+}
+
+}  // namespace seeddem::dem::kernels

@@ -1,0 +1,584 @@
+#include "dem/Simulation.hpp"
+
+#include "dem/ContactKernels.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <set>
+#include <sstream>
+
+namespace seeddem::dem {
+
+namespace {
+
+/// Result of one sphere-sphere or sphere-wall contact, stored per contact and
+/// reduced per sphere in a fixed order afterwards.
+struct ContactSlot {
+  Vec3 force = Vec3::Zero();      ///< total contact force on sphere i [N]
+  Vec3 torque_i = Vec3::Zero();   ///< torque on i about i's sphere centre (lever + rolling) [N m]
+  Vec3 torque_j = Vec3::Zero();   ///< torque on j about j's sphere centre [N m]
+  Vec3 normal_force = Vec3::Zero();
+  double overlap = 0.0;
+  bool active = false;
+};
+
+struct WallKey {
+  int32_t sphere, wall;
+  int64_t patch;
+  friend bool operator<(const WallKey& a, const WallKey& b) {
+    if (a.sphere != b.sphere) return a.sphere < b.sphere;
+    if (a.wall != b.wall) return a.wall < b.wall;
+    return a.patch < b.patch;
+  }
+  friend bool operator==(const WallKey&, const WallKey&) = default;
+};
+
+WallKey keyOf(const WallContact& c) { return {c.sphere, c.wall, c.patch}; }
+
+/// omega = R I^-1 R^T L for principal inertia I and rotation R.
+inline Vec3 angularVelocity(const Mat3& R, const Vec3& inertia, const Vec3& L) {
+  return R * (R.transpose() * L).cwiseQuotient(inertia);
+}
+
+inline Quat rotationFromVector(const Vec3& theta) {
+  const double a = theta.norm();
+  if (a < 1e-300) return Quat::Identity();
+  return Quat(Eigen::AngleAxisd(a, theta / a));
+}
+
+inline uint64_t fnv1a(uint64_t h, const void* data, size_t n) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (size_t k = 0; k < n; ++k) {
+    h ^= p[k];
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
+}  // namespace
+
+struct Simulation::Impl {
+  // Verlet list and per-pair history/results (index-aligned with `pairs`).
+  std::vector<SpherePair> pairs;
+  std::vector<kernels::ContactHistory> pair_history;
+  std::vector<ContactSlot> pair_slots;
+  // CSR: for sphere s, entries [csr_start[s], csr_start[s+1]) are pair*2+side.
+  std::vector<int32_t> csr_start, csr_entries;
+  std::vector<Vec3> x_at_build;
+  bool list_dirty = true;
+  double skin = 0.0;
+
+  // Wall contacts of the current step, sorted by (sphere, wall, patch).
+  std::vector<WallContact> wall_contacts, wall_contacts_prev;
+  std::vector<kernels::ContactHistory> wall_history, wall_history_prev;
+  std::vector<ContactSlot> wall_slots;
+
+  std::vector<Mat3> R;  // body rotation matrices
+  int threads = 1;
+};
+
+Simulation::Simulation(MaterialTable materials, SimulationConfig config)
+    : materials_(std::move(materials)), config_(config), impl_(std::make_unique<Impl>()) {
+  if (!config_.gravity.allFinite()) throw InputError("simulation: gravity must be finite");
+  if (!std::isfinite(config_.skin)) throw InputError("simulation: skin must be finite");
+  impl_->threads = config_.threads > 0 ? config_.threads : omp_get_max_threads();
+}
+
+Simulation::~Simulation() = default;
+Simulation::Simulation(Simulation&&) noexcept = default;
+Simulation& Simulation::operator=(Simulation&&) noexcept = default;
+
+int Simulation::addTemplate(ClumpTemplate t) {
+  if (t.spheres.empty()) throw InputError("clump template '" + t.name + "' has no spheres");
+  if (!(t.volume > 0.0) || !t.unit_inertia.allFinite() || t.unit_inertia.minCoeff() <= 0.0)
+    throw InputError("clump template '" + t.name + "' has no valid mass properties");
+  templates_.push_back(std::move(t));
+  return static_cast<int>(templates_.size()) - 1;
+}
+
+int Simulation::addBody(const BodyInit& b) {
+  if (b.template_id < 0 || b.template_id >= templateCount())
+    throw InputError("body: unknown clump template index " + std::to_string(b.template_id));
+  if (b.material < 0 || b.material >= materials_.size())
+    throw InputError("body: unknown material index " + std::to_string(b.material));
+  if (!b.position.allFinite() || !b.velocity.allFinite() || !b.angular_velocity.allFinite() ||
+      !b.orientation.coeffs().allFinite() || b.orientation.norm() < 1e-12)
+    throw InputError("body: position, velocity, angular velocity and orientation must be finite");
+  const ClumpTemplate& t = templates_[static_cast<size_t>(b.template_id)];
+  const double rho = materials_.material(b.material).density;
+  const Quat q = b.orientation.normalized();
+  const Mat3 R = q.toRotationMatrix();
+  const int id = static_cast<int>(bodies_.size());
+
+  bodies_.x.push_back(b.position);
+  bodies_.v.push_back(b.fixed ? Vec3::Zero() : b.velocity);
+  bodies_.q.push_back(q);
+  bodies_.mass.push_back(rho * t.volume);
+  bodies_.inv_mass.push_back(b.fixed ? 0.0 : 1.0 / (rho * t.volume));
+  bodies_.inertia.push_back(rho * t.unit_inertia);
+  const Vec3 omega = b.fixed ? Vec3::Zero() : b.angular_velocity;
+  bodies_.omega.push_back(omega);
+  bodies_.L.push_back(R * (rho * t.unit_inertia).cwiseProduct(R.transpose() * omega));
+  bodies_.force.push_back(Vec3::Zero());
+  bodies_.torque.push_back(Vec3::Zero());
+  bodies_.templ.push_back(b.template_id);
+  bodies_.material.push_back(b.material);
+  bodies_.first_sphere.push_back(static_cast<int32_t>(spheres_.size()));
+  bodies_.sphere_count.push_back(static_cast<int32_t>(t.spheres.size()));
+  bodies_.fixed.push_back(b.fixed ? 1 : 0);
+  impl_->R.push_back(R);
+
+  for (const SphereSpec& s : t.spheres) {
+    spheres_.offset.push_back(s.center);
+    spheres_.x.push_back(b.position + R * s.center);
+    spheres_.radius.push_back(s.radius);
+    spheres_.body.push_back(id);
+    spheres_.material.push_back(b.material);
+    spheres_.force.push_back(Vec3::Zero());
+    spheres_.torque.push_back(Vec3::Zero());
+  }
+  impl_->list_dirty = true;
+  validated_ = false;
+  return id;
+}
+
+int Simulation::addWall(std::unique_ptr<Wall> w) {
+  if (!w) throw InputError("addWall: null wall");
+  if (w->material() < 0 || w->material() >= materials_.size())
+    throw InputError("wall '" + w->describe() + "': unknown material index");
+  w->setTime(time_);
+  walls_.push_back(std::move(w));
+  validated_ = false;
+  return static_cast<int>(walls_.size()) - 1;
+}
+
+void Simulation::validate() const {
+  std::set<int> body_mats;
+  for (int32_t m : bodies_.material) body_mats.insert(m);
+  for (int a : body_mats) {
+    for (int b : body_mats)
+      if (a <= b) materials_.requirePair(a, b);
+    for (const auto& w : walls_) materials_.requirePair(a, w->material());
+  }
+}
+
+TimeStepEstimate Simulation::estimateTimeStep(double max_impact_speed) const {
+  TimeStepEstimate e;
+  e.rayleigh = std::numeric_limits<double>::infinity();
+  e.hertz = std::numeric_limits<double>::infinity();
+  // Per material: lightest body and largest sphere (the worst case for t_H).
+  const int nm = materials_.size();
+  std::vector<double> m_min(static_cast<size_t>(nm), std::numeric_limits<double>::infinity());
+  std::vector<double> r_max(static_cast<size_t>(nm), 0.0);
+  double vmax = 0.0, zlo = std::numeric_limits<double>::infinity(), zhi = -zlo;
+  const double g = config_.gravity.norm();
+  const Vec3 gdir = g > 0.0 ? Vec3(config_.gravity / g) : Vec3(-Vec3::UnitZ());
+  for (size_t b = 0; b < bodies_.size(); ++b) {
+    const ClumpTemplate& t = templates_[static_cast<size_t>(bodies_.templ[b])];
+    const Material& mat = materials_.material(bodies_.material[b]);
+    // Rayleigh step with the volume-equivalent radius: the clump's whole mass
+    // moves with each sub-sphere, so its wave time is that of a sphere of equal volume.
+    e.rayleigh = std::min(e.rayleigh, rayleighTimeStep(t.equivalentRadius(), mat.density, mat.shear_modulus,
+                                                       mat.poisson_ratio));
+    const auto m = static_cast<size_t>(bodies_.material[b]);
+    m_min[m] = std::min(m_min[m], bodies_.mass[b]);
+    r_max[m] = std::max(r_max[m], t.maxSphereRadius());
+    vmax = std::max(vmax, bodies_.v[b].norm());
+    const double h = -gdir.dot(bodies_.x[b]);
+    zlo = std::min(zlo, h);
+    zhi = std::max(zhi, h);
+  }
+  if (max_impact_speed > 0.0) {
+    e.max_impact_speed = max_impact_speed;
+  } else {
+    // Fastest body plus a fall across the height spanned by the bodies; at
+    // least 1 m/s so that a pile at rest still gets a meaningful estimate.
+    const double fall = bodies_.size() > 0 ? std::sqrt(2.0 * g * std::max(0.0, zhi - zlo)) : 0.0;
+    e.max_impact_speed = std::max(1.0, vmax + fall);
+  }
+  for (int a = 0; a < nm; ++a) {
+    if (r_max[static_cast<size_t>(a)] == 0.0) continue;
+    for (int b = a; b < nm; ++b) {
+      if (r_max[static_cast<size_t>(b)] == 0.0 || !materials_.hasPair(a, b)) continue;
+      const double ma = m_min[static_cast<size_t>(a)], mb = m_min[static_cast<size_t>(b)];
+      const double ra = r_max[static_cast<size_t>(a)], rb = r_max[static_cast<size_t>(b)];
+      e.hertz = std::min(e.hertz, hertzContactTime(ma * mb / (ma + mb), ra * rb / (ra + rb),
+                                                   materials_.pairUnchecked(a, b).E_star, e.max_impact_speed));
+    }
+    for (const auto& w : walls_) {
+      if (!materials_.hasPair(a, w->material())) continue;
+      e.hertz = std::min(e.hertz, hertzContactTime(m_min[static_cast<size_t>(a)], r_max[static_cast<size_t>(a)],
+                                                   materials_.pairUnchecked(a, w->material()).E_star,
+                                                   e.max_impact_speed));
+    }
+  }
+  // With a single body and no walls no contact can form: nothing limits the step.
+  if (bodies_.size() < 2 && walls_.empty()) e.rayleigh = e.hertz = std::numeric_limits<double>::infinity();
+  e.critical = std::min(e.rayleigh, TimeStepEstimate::kHertzFraction * e.hertz);
+  e.recommended = TimeStepEstimate::kRecommendedFraction * e.critical;
+  return e;
+}
+
+std::string Simulation::setTimeStep(double dt, double max_impact_speed) {
+  if (!std::isfinite(dt) || dt <= 0.0) {
+    std::ostringstream s;
+    s << "time_step must be a finite positive number of seconds, got " << dt;
+    throw InputError(s.str());
+  }
+  const TimeStepEstimate e = estimateTimeStep(max_impact_speed);
+  std::ostringstream s;
+  s.precision(4);
+  if (std::isfinite(e.critical) && dt > e.critical) {
+    s << "time_step " << dt << " s exceeds the stability limit " << e.critical << " s (" << e.describe() << ")";
+    throw InputError(s.str());
+  }
+  dt_ = dt;
+  if (std::isfinite(e.recommended) && dt > e.recommended) {
+    s << "time_step " << dt << " s is above the recommended " << e.recommended << " s ("
+      << TimeStepEstimate::kRecommendedFraction << " x the stability limit " << e.critical
+      << " s); contacts may be poorly resolved";
+    return s.str();
+  }
+  return {};
+}
+
+void Simulation::setBodyVelocity(int b, const Vec3& v, const Vec3& omega) {
+  const auto i = static_cast<size_t>(b);
+  if (bodies_.fixed.at(i)) return;
+  bodies_.v[i] = v;
+  bodies_.omega[i] = omega;
+  const Mat3& R = impl_->R[i];
+  bodies_.L[i] = R * bodies_.inertia[i].cwiseProduct(R.transpose() * omega);
+}
+
+void Simulation::updateSpherePositions() {
+  const auto nb = static_cast<int64_t>(bodies_.size());
+#pragma omp parallel for schedule(static) num_threads(impl_->threads)
+  for (int64_t b = 0; b < nb; ++b) {
+    const Mat3& R = impl_->R[static_cast<size_t>(b)];
+    const Vec3& xb = bodies_.x[static_cast<size_t>(b)];
+    const int32_t s0 = bodies_.first_sphere[static_cast<size_t>(b)];
+    const int32_t s1 = s0 + bodies_.sphere_count[static_cast<size_t>(b)];
+    for (int32_t s = s0; s < s1; ++s) spheres_.x[static_cast<size_t>(s)] = xb + R * spheres_.offset[static_cast<size_t>(s)];
+  }
+}
+
+void Simulation::step() {
+  if (!validated_) {
+    validate();
+    validated_ = true;
+  }
+  if (dt_ <= 0.0) {
+    const TimeStepEstimate e = estimateTimeStep();
+    dt_ = std::isfinite(e.recommended) ? e.recommended : 1e-6;
+  }
+  for (auto& w : walls_) w->setTime(time_);
+  computeForces();
+  integrate();
+  updateSpherePositions();
+  time_ += dt_;
+  ++steps_;
+}
+
+void Simulation::computeForces() {
+  Impl& im = *impl_;
+  const auto ns = static_cast<int32_t>(spheres_.size());
+  const int nt = im.threads;
+
+  // --- 1. neighbour list (Verlet, rebuilt when a sphere moved > skin/2) -----
+  if (im.skin <= 0.0) {
+    double rmin = std::numeric_limits<double>::infinity();
+    for (double r : spheres_.radius) rmin = std::min(rmin, r);
+    im.skin = config_.skin > 0.0 ? config_.skin : (std::isfinite(rmin) ? 0.4 * rmin : 0.0);
+  }
+  if (!im.list_dirty && !im.x_at_build.empty()) {
+    const double lim2 = 0.25 * im.skin * im.skin;
+    bool moved = false;
+#pragma omp parallel for schedule(static) num_threads(nt) reduction(|| : moved)
+    for (int32_t s = 0; s < ns; ++s)
+      if ((spheres_.x[static_cast<size_t>(s)] - im.x_at_build[static_cast<size_t>(s)]).squaredNorm() > lim2) moved = true;
+    im.list_dirty = moved;
+  }
+  if (im.list_dirty) {
+    std::vector<SpherePair> fresh;
+    findPairsCellGrid({spheres_.x, spheres_.radius, spheres_.body, im.skin}, fresh, nt);
+    // Carry the contact history over from the old list (both sorted).
+    std::vector<kernels::ContactHistory> hist(fresh.size());
+    size_t k = 0;
+    for (size_t p = 0; p < fresh.size(); ++p) {
+      while (k < im.pairs.size() && im.pairs[k] < fresh[p]) ++k;
+      if (k < im.pairs.size() && im.pairs[k] == fresh[p]) hist[p] = im.pair_history[k];
+    }
+    im.pairs = std::move(fresh);
+    im.pair_history = std::move(hist);
+    im.pair_slots.assign(im.pairs.size(), ContactSlot{});
+    // CSR of pair entries per sphere, in pair order.
+    im.csr_start.assign(static_cast<size_t>(ns) + 1, 0);
+    for (const auto& p : im.pairs) {
+      ++im.csr_start[static_cast<size_t>(p.i) + 1];
+      ++im.csr_start[static_cast<size_t>(p.j) + 1];
+    }
+    for (int32_t s = 0; s < ns; ++s) im.csr_start[static_cast<size_t>(s) + 1] += im.csr_start[static_cast<size_t>(s)];
+    im.csr_entries.resize(2 * im.pairs.size());
+    std::vector<int32_t> fill(im.csr_start.begin(), im.csr_start.end() - 1);
+    for (size_t p = 0; p < im.pairs.size(); ++p) {
+      im.csr_entries[static_cast<size_t>(fill[static_cast<size_t>(im.pairs[p].i)]++)] = static_cast<int32_t>(2 * p);
+      im.csr_entries[static_cast<size_t>(fill[static_cast<size_t>(im.pairs[p].j)]++)] = static_cast<int32_t>(2 * p + 1);
+    }
+    im.x_at_build = spheres_.x;
+    im.list_dirty = false;
+    ++rebuilds_;
+  }
+
+  const double dt = dt_;
+  // --- 2. sphere-sphere contacts, one independent evaluation per pair -------
+  const auto np = static_cast<int64_t>(im.pairs.size());
+#pragma omp parallel for schedule(static) num_threads(nt)
+  for (int64_t p = 0; p < np; ++p) {
+    const SpherePair sp = im.pairs[static_cast<size_t>(p)];
+    ContactSlot& slot = im.pair_slots[static_cast<size_t>(p)];
+    kernels::ContactHistory& hist = im.pair_history[static_cast<size_t>(p)];
+    const auto i = static_cast<size_t>(sp.i), j = static_cast<size_t>(sp.j);
+    const Vec3 d = spheres_.x[i] - spheres_.x[j];
+    const double ri = spheres_.radius[i], rj = spheres_.radius[j];
+    const double dist2 = d.squaredNorm();
+    const auto bi = static_cast<size_t>(spheres_.body[i]), bj = static_cast<size_t>(spheres_.body[j]);
+    const double inv_m = bodies_.inv_mass[bi] + bodies_.inv_mass[bj];
+    if (dist2 >= (ri + rj) * (ri + rj) || inv_m == 0.0 || dist2 == 0.0) {
+      if (slot.active) slot = ContactSlot{};
+      hist = {};
+      continue;
+    }
+    const double dist = std::sqrt(dist2);
+    kernels::ContactInput c;
+    c.n = d / dist;
+    c.overlap = ri + rj - dist;
+    const Vec3 cp = spheres_.x[i] - (ri - 0.5 * c.overlap) * c.n;  // contact point
+    const Vec3 ai = cp - bodies_.x[bi], aj = cp - bodies_.x[bj];
+    c.v_rel = (bodies_.v[bi] + bodies_.omega[bi].cross(ai)) - (bodies_.v[bj] + bodies_.omega[bj].cross(aj));
+    c.R_star = ri * rj / (ri + rj);
+    c.m_star = 1.0 / inv_m;
+    c.lever_i = ai.norm();
+    c.lever_j = aj.norm();
+    c.omega_i = bodies_.omega[bi];
+    c.omega_j = bodies_.omega[bj];
+    c.R_roll = c.R_star;
+    // Effective rolling inertia about the contact (Ai et al. 2011, eq. 15 form
+    // with the clump's mean principal moment); a fixed body adds nothing.
+    double inv_I = 0.0;
+    if (bodies_.inv_mass[bi] > 0.0) inv_I += 1.0 / (bodies_.inertia[bi].mean() + bodies_.mass[bi] * c.lever_i * c.lever_i);
+    if (bodies_.inv_mass[bj] > 0.0) inv_I += 1.0 / (bodies_.inertia[bj].mean() + bodies_.mass[bj] * c.lever_j * c.lever_j);
+    c.I_roll = 1.0 / inv_I;
+    c.j_is_wall = false;
+    c.dt = dt;
+    const PairConstants& pc = materials_.pairUnchecked(spheres_.material[i], spheres_.material[j]);
+    const kernels::ContactResult r = kernels::evaluate(pc, c, hist);
+    slot.active = true;
+    slot.overlap = c.overlap;
+    slot.normal_force = r.normal_force;
+    slot.force = r.normal_force + r.tangential_force;
+    slot.torque_i = (cp - spheres_.x[i]).cross(slot.force) + r.roll_torque_i;
+    slot.torque_j = (cp - spheres_.x[j]).cross(-slot.force) + r.roll_torque_j;
+  }
+
+  // --- 3. sphere-wall contacts ----------------------------------------------
+  std::swap(im.wall_contacts, im.wall_contacts_prev);
+  std::swap(im.wall_history, im.wall_history_prev);
+  im.wall_contacts.clear();
+  if (!walls_.empty()) {
+    constexpr int32_t kBlock = 1024;
+    const int32_t nblocks = (ns + kBlock - 1) / kBlock;
+    std::vector<std::vector<WallContact>> block_out(static_cast<size_t>(nblocks));
+    const SphereView view{spheres_.x, spheres_.radius};
+#pragma omp parallel for schedule(dynamic, 1) num_threads(nt)
+    for (int32_t b = 0; b < nblocks; ++b) {
+      auto& out = block_out[static_cast<size_t>(b)];
+      const int32_t s0 = b * kBlock, s1 = std::min(ns, s0 + kBlock);
+      for (size_t w = 0; w < walls_.size(); ++w) {
+        const size_t first = out.size();
+        walls_[w]->contacts(view, s0, s1, out);
+        for (size_t k = first; k < out.size(); ++k) out[k].wall = static_cast<int32_t>(w);
+      }
+      std::sort(out.begin(), out.end(), [](const WallContact& a, const WallContact& c) { return keyOf(a) < keyOf(c); });
+    }
+    for (auto& bo : block_out) im.wall_contacts.insert(im.wall_contacts.end(), bo.begin(), bo.end());
+  }
+  const size_t nw = im.wall_contacts.size();
+  im.wall_history.assign(nw, kernels::ContactHistory{});
+  {
+    size_t k = 0;
+    for (size_t c = 0; c < nw; ++c) {
+      const WallKey key = keyOf(im.wall_contacts[c]);
+      while (k < im.wall_contacts_prev.size() && keyOf(im.wall_contacts_prev[k]) < key) ++k;
+      if (k < im.wall_contacts_prev.size() && keyOf(im.wall_contacts_prev[k]) == key) im.wall_history[c] = im.wall_history_prev[k];
+    }
+  }
+  im.wall_slots.assign(nw, ContactSlot{});
+#pragma omp parallel for schedule(static) num_threads(nt)
+  for (int64_t k = 0; k < static_cast<int64_t>(nw); ++k) {
+    const WallContact& wc = im.wall_contacts[static_cast<size_t>(k)];
+    const auto i = static_cast<size_t>(wc.sphere);
+    const auto bi = static_cast<size_t>(spheres_.body[i]);
+    ContactSlot& slot = im.wall_slots[static_cast<size_t>(k)];
+    if (bodies_.inv_mass[bi] == 0.0) continue;
+    const double ri = spheres_.radius[i];
+    kernels::ContactInput c;
+    c.n = wc.normal;
+    c.overlap = wc.overlap;
+    const Vec3 cp = spheres_.x[i] - (ri - 0.5 * c.overlap) * c.n;
+    const Vec3 ai = cp - bodies_.x[bi];
+    c.v_rel = bodies_.v[bi] + bodies_.omega[bi].cross(ai) - wc.wall_velocity;
+    c.R_star = ri;
+    c.m_star = bodies_.mass[bi];
+    c.lever_i = ai.norm();
+    c.lever_j = 0.0;
+    c.omega_i = bodies_.omega[bi];
+    c.omega_j = wc.wall_angular_velocity;
+    c.R_roll = ri;
+    c.I_roll = bodies_.inertia[bi].mean() + bodies_.mass[bi] * c.lever_i * c.lever_i;
+    c.j_is_wall = true;
+    c.dt = dt;
+    const PairConstants& pc =
+        materials_.pairUnchecked(spheres_.material[i], walls_[static_cast<size_t>(wc.wall)]->material());
+    const kernels::ContactResult r = kernels::evaluate(pc, c, im.wall_history[static_cast<size_t>(k)]);
+    slot.active = true;
+    slot.overlap = c.overlap;
+    slot.normal_force = r.normal_force;
+    slot.force = r.normal_force + r.tangential_force;
+    slot.torque_i = (cp - spheres_.x[i]).cross(slot.force) + r.roll_torque_i;
+  }
+
+  // --- 4. per-sphere reduction in CSR (pair) order, then walls --------------
+#pragma omp parallel for schedule(static) num_threads(nt)
+  for (int32_t s = 0; s < ns; ++s) {
+    Vec3 f = Vec3::Zero(), t = Vec3::Zero();
+    for (int32_t e = im.csr_start[static_cast<size_t>(s)]; e < im.csr_start[static_cast<size_t>(s) + 1]; ++e) {
+      const int32_t code = im.csr_entries[static_cast<size_t>(e)];
+      const ContactSlot& slot = im.pair_slots[static_cast<size_t>(code >> 1)];
+      if (!slot.active) continue;
+      if ((code & 1) == 0) {
+        f += slot.force;
+        t += slot.torque_i;
+      } else {
+        f -= slot.force;
+        t += slot.torque_j;
+      }
+    }
+    spheres_.force[static_cast<size_t>(s)] = f;
+    spheres_.torque[static_cast<size_t>(s)] = t;
+  }
+  for (size_t k = 0; k < nw; ++k) {
+    const auto s = static_cast<size_t>(im.wall_contacts[k].sphere);
+    spheres_.force[s] += im.wall_slots[k].force;
+    spheres_.torque[s] += im.wall_slots[k].torque_i;
+  }
+
+  // --- 5. per-body reduction -------------------------------------------------
+  const auto nb = static_cast<int64_t>(bodies_.size());
+#pragma omp parallel for schedule(static) num_threads(nt)
+  for (int64_t b = 0; b < nb; ++b) {
+    const auto bb = static_cast<size_t>(b);
+    Vec3 f = Vec3::Zero(), t = Vec3::Zero();
+    const int32_t s0 = bodies_.first_sphere[bb], s1 = s0 + bodies_.sphere_count[bb];
+    for (int32_t s = s0; s < s1; ++s) {
+      const auto ss = static_cast<size_t>(s);
+      f += spheres_.force[ss];
+      t += (spheres_.x[ss] - bodies_.x[bb]).cross(spheres_.force[ss]) + spheres_.torque[ss];
+    }
+    bodies_.force[bb] = f;
+    bodies_.torque[bb] = t;
+  }
+}
+
+void Simulation::integrate() {
+  // Symplectic Euler for translation (v then x). Rotation: angular momentum
+  // L (world) is advanced exactly by the torque; the orientation is advanced
+  // with the angular velocity at the half-step orientation (explicit midpoint
+  // on SO(3)), which keeps torque-free motion of asymmetric bodies accurate.
+  const double dt = dt_;
+  const Vec3 g = config_.gravity;
+  const auto nb = static_cast<int64_t>(bodies_.size());
+#pragma omp parallel for schedule(static) num_threads(impl_->threads)
+  for (int64_t b = 0; b < nb; ++b) {
+    const auto i = static_cast<size_t>(b);
+    if (bodies_.fixed[i]) continue;
+    bodies_.v[i] += (bodies_.force[i] * bodies_.inv_mass[i] + g) * dt;
+    bodies_.x[i] += bodies_.v[i] * dt;
+    bodies_.L[i] += bodies_.torque[i] * dt;
+    const Vec3& I = bodies_.inertia[i];
+    const Vec3& L = bodies_.L[i];
+    Quat& q = bodies_.q[i];
+    Mat3& R = impl_->R[i];
+    const bool isotropic = (I.maxCoeff() - I.minCoeff()) <= 1e-12 * I.maxCoeff();
+    if (isotropic) {
+      const Vec3 w = L / I[0];
+      q = (rotationFromVector(w * dt) * q).normalized();
+      R = q.toRotationMatrix();
+      bodies_.omega[i] = w;
+    } else {
+      const Vec3 w0 = angularVelocity(R, I, L);
+      const Quat q_half = (rotationFromVector(w0 * (0.5 * dt)) * q).normalized();
+      const Vec3 w_half = angularVelocity(q_half.toRotationMatrix(), I, L);
+      q = (rotationFromVector(w_half * dt) * q).normalized();
+      R = q.toRotationMatrix();
+      bodies_.omega[i] = angularVelocity(R, I, L);
+    }
+  }
+}
+
+double Simulation::kineticEnergy() const {
+  double e = 0.0;
+  for (size_t b = 0; b < bodies_.size(); ++b) {
+    if (bodies_.fixed[b]) continue;
+    e += 0.5 * bodies_.mass[b] * bodies_.v[b].squaredNorm() + 0.5 * bodies_.omega[b].dot(bodies_.L[b]);
+  }
+  return e;
+}
+
+double Simulation::potentialEnergy() const {
+  double e = 0.0;
+  for (size_t b = 0; b < bodies_.size(); ++b)
+    if (!bodies_.fixed[b]) e -= bodies_.mass[b] * config_.gravity.dot(bodies_.x[b]);
+  return e;
+}
+
+void Simulation::collectContacts(std::vector<ContactRecord>& out) const {
+  out.clear();
+  const Impl& im = *impl_;
+  for (size_t p = 0; p < im.pairs.size(); ++p) {
+    const ContactSlot& s = im.pair_slots[p];
+    if (!s.active) continue;
+    out.push_back({spheres_.body[static_cast<size_t>(im.pairs[p].i)], spheres_.body[static_cast<size_t>(im.pairs[p].j)],
+                   s.overlap, s.normal_force, s.force - s.normal_force});
+  }
+  for (size_t k = 0; k < im.wall_contacts.size(); ++k) {
+    const ContactSlot& s = im.wall_slots[k];
+    if (!s.active) continue;
+    out.push_back({spheres_.body[static_cast<size_t>(im.wall_contacts[k].sphere)], -1 - im.wall_contacts[k].wall,
+                   s.overlap, s.normal_force, s.force - s.normal_force});
+  }
+}
+
+size_t Simulation::activeContactCount() const {
+  size_t n = 0;
+  for (const auto& s : impl_->pair_slots) n += s.active ? 1 : 0;
+  for (const auto& s : impl_->wall_slots) n += s.active ? 1 : 0;
+  return n;
+}
+
+uint64_t Simulation::stateHash() const {
+  uint64_t h = 1469598103934665603ULL;
+  for (size_t b = 0; b < bodies_.size(); ++b) {
+    h = fnv1a(h, bodies_.x[b].data(), 3 * sizeof(double));
+    h = fnv1a(h, bodies_.v[b].data(), 3 * sizeof(double));
+    h = fnv1a(h, bodies_.q[b].coeffs().data(), 4 * sizeof(double));
+    h = fnv1a(h, bodies_.L[b].data(), 3 * sizeof(double));
+  }
+  return h;
+}
+
+}  // namespace seeddem::dem

@@ -1,0 +1,139 @@
+#pragma once
+// The DEM solver: rigid clumps of spheres, Hertz–Mindlin (no slip) contacts
+// with rolling resistance, Verlet neighbour list on a cell grid, walls behind
+// the dem::Wall interface. No global state: everything a run depends on is
+// in this object, so a run is a function of (inputs, random seed).
+//
+// One step (see docs/architecture.md):
+//   1. walls move to t            2. neighbour list rebuilt if a sphere moved > skin/2
+//   3. sphere-sphere pair forces  4. sphere-wall contacts and forces
+//   5. per-sphere reduction       6. per-body reduction (+ gravity)
+//   7. integrate bodies           8. sphere world positions, t += dt
+// Forces are computed per contact and reduced in a fixed order, so the state
+// is bitwise identical for any number of OpenMP threads.
+#include "dem/ClumpTemplate.hpp"
+#include "dem/ContactRecord.hpp"
+#include "dem/MaterialTable.hpp"
+#include "dem/NeighborList.hpp"
+#include "dem/TimeStep.hpp"
+#include "dem/Types.hpp"
+#include "dem/Wall.hpp"
+
+#include <memory>
+#include <vector>
+
+namespace seeddem::dem {
+
+struct SimulationConfig {
+  Vec3 gravity{0.0, 0.0, -9.81};  ///< [m/s^2]
+  /// Verlet skin [m]; <= 0 means 0.4 x the smallest sphere radius.
+  double skin = 0.0;
+  int threads = 0;                ///< OpenMP threads; 0 = OpenMP default
+};
+
+/// Initial state of one body.
+struct BodyInit {
+  int template_id = -1;
+  int material = -1;
+  Vec3 position = Vec3::Zero();          ///< centre of mass [m]
+  Quat orientation = Quat::Identity();   ///< body (principal) frame -> world
+  Vec3 velocity = Vec3::Zero();          ///< [m/s]
+  Vec3 angular_velocity = Vec3::Zero();  ///< world frame [rad/s]
+  bool fixed = false;                    ///< if true the body never moves (infinite mass)
+};
+
+/// Hot per-body state (SoA). Angular momentum L (world) is the integrated
+/// rotational variable; omega is derived from it.
+struct BodyArrays {
+  std::vector<Vec3> x, v, omega, L, force, torque;
+  std::vector<Quat> q;
+  std::vector<double> mass, inv_mass;
+  std::vector<Vec3> inertia;   ///< principal moments [kg m^2]
+  std::vector<int32_t> templ, material, first_sphere, sphere_count;
+  std::vector<uint8_t> fixed;
+  size_t size() const { return x.size(); }
+};
+
+/// Per-sphere state (SoA).
+struct SphereArrays {
+  std::vector<Vec3> x;          ///< world centre [m]
+  std::vector<Vec3> offset;     ///< centre in the body frame [m]
+  std::vector<double> radius;   ///< [m]
+  std::vector<int32_t> body, material;
+  std::vector<Vec3> force, torque;  ///< per-step accumulators (torque about the sphere centre)
+  size_t size() const { return x.size(); }
+};
+
+class Simulation {
+ public:
+  Simulation(MaterialTable materials, SimulationConfig config = {});
+  ~Simulation();
+  Simulation(Simulation&&) noexcept;
+  Simulation& operator=(Simulation&&) noexcept;
+
+  int addTemplate(ClumpTemplate t);
+  const ClumpTemplate& clumpTemplate(int id) const { return templates_.at(static_cast<size_t>(id)); }
+  int templateCount() const { return static_cast<int>(templates_.size()); }
+  /// Adds a body; returns its index. Throws InputError on bad input.
+  int addBody(const BodyInit& b);
+  /// Adds a wall; returns its index (reported as body -1-index in contacts).
+  int addWall(std::unique_ptr<Wall> w);
+  const Wall& wall(int i) const { return *walls_.at(static_cast<size_t>(i)); }
+  int wallCount() const { return static_cast<int>(walls_.size()); }
+
+  /// Step size estimates for the current bodies and materials.
+  /// `max_impact_speed` [m/s] <= 0 means: estimate from current speeds and gravity.
+  TimeStepEstimate estimateTimeStep(double max_impact_speed = 0.0) const;
+  /// Sets dt [s]. Throws InputError if dt exceeds the stability limit of the
+  /// estimate; returns a warning text (empty if none) if it exceeds the
+  /// recommended fraction.
+  std::string setTimeStep(double dt, double max_impact_speed = 0.0);
+  double timeStep() const { return dt_; }
+
+  /// Checks that every material pair that can meet (body-body, body-wall) is
+  /// defined; throws InputError naming the pair otherwise. step() calls it once.
+  void validate() const;
+
+  void step();
+  void run(long steps) { for (long i = 0; i < steps; ++i) step(); }
+
+  double time() const { return time_; }
+  long stepCount() const { return steps_; }
+  const BodyArrays& bodies() const { return bodies_; }
+  const SphereArrays& spheres() const { return spheres_; }
+  const MaterialTable& materials() const { return materials_; }
+  const SimulationConfig& config() const { return config_; }
+  /// Overwrites a body's velocities (e.g. to set up a test); also sets L.
+  void setBodyVelocity(int b, const Vec3& v, const Vec3& omega);
+
+  double kineticEnergy() const;    ///< translational + rotational [J]
+  double potentialEnergy() const;  ///< -sum m g.x [J] (zero at the origin)
+  /// Active contacts of the last step, sphere pairs first (sorted), then walls.
+  void collectContacts(std::vector<ContactRecord>& out) const;
+  size_t activeContactCount() const;
+  long neighborRebuilds() const { return rebuilds_; }
+  /// Deterministic 64-bit hash of the full body state (positions, velocities,
+  /// orientations, angular momenta), for determinism tests.
+  uint64_t stateHash() const;
+
+ private:
+  struct Impl;
+  MaterialTable materials_;
+  SimulationConfig config_;
+  std::vector<ClumpTemplate> templates_;
+  BodyArrays bodies_;
+  SphereArrays spheres_;
+  std::vector<std::unique_ptr<Wall>> walls_;
+  std::unique_ptr<Impl> impl_;
+  double dt_ = 0.0;
+  double time_ = 0.0;
+  long steps_ = 0;
+  long rebuilds_ = 0;
+  bool validated_ = false;
+
+  void updateSpherePositions();
+  void computeForces();
+  void integrate();
+};
+
+}  // namespace seeddem::dem

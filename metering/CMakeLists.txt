@@ -1,0 +1,26 @@
+find_package(HDF5 REQUIRED COMPONENTS CXX)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(PNG REQUIRED)
+
+file(GLOB SEEDDEM_METERING_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+list(REMOVE_ITEM SEEDDEM_METERING_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
+add_library(seeddem_metering STATIC ${SEEDDEM_METERING_SOURCES})
+add_library(seeddem::metering ALIAS seeddem_metering)
+target_include_directories(seeddem_metering PUBLIC ${PROJECT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
+target_link_libraries(seeddem_metering
+  PUBLIC seeddem::geometry seeddem::dem ${HDF5_LIBRARIES} ${HDF5_CXX_LIBRARIES}
+         tomlplusplus::tomlplusplus spdlog::spdlog nlohmann_json::nlohmann_json PNG::PNG
+  PRIVATE seeddem_options)
+target_compile_definitions(seeddem_metering PUBLIC ${HDF5_DEFINITIONS}
+  SEEDDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(seeddem main.cpp)
+target_link_libraries(seeddem PRIVATE seeddem::metering CLI11::CLI11 seeddem_options)
+
+if(SEEDDEM_BUILD_BENCHMARKS)
+  add_executable(seeddem_bench bench.cpp)
+  target_link_libraries(seeddem_bench PRIVATE seeddem::metering seeddem_options)
+endif()

@@ -1,0 +1,188 @@
+// Tier (a): kernels against closed forms (DESIGN.md physics reference).
+#include "dem/ContactKernels.hpp"
+#include "dem/MaterialTable.hpp"
+#include "dem/TimeStep.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+using namespace seeddem::dem;
+
+namespace {
+
+MaterialTable seedAndPlexiglass() {
+  MaterialTable t;
+  t.addMaterial({"seed", 1197.0, 1.37e8, 0.4});
+  t.addMaterial({"plexiglass", 2700.0, 2.5e10, 0.4});
+  PairParameters ss;
+  ss.restitution = 0.37;
+  ss.static_friction = 0.2;
+  t.setPair("seed", "seed", ss);
+  PairParameters sp;
+  sp.restitution = 0.709;
+  sp.static_friction = 0.459;
+  t.setPair("seed", "plexiglass", sp);
+  return t;
+}
+
+}  // namespace
+
+TEST(Kernels, EffectiveModuliMatchDesignFormulas) {
+  const MaterialTable t = seedAndPlexiglass();
+  const auto& pc = t.pair(0, 1);
+  const double G1 = 1.37e8, G2 = 2.5e10, nu = 0.4;
+  const double E1 = 2 * G1 * (1 + nu), E2 = 2 * G2 * (1 + nu);
+  EXPECT_NEAR(pc.E_star, 1.0 / ((1 - nu * nu) / E1 + (1 - nu * nu) / E2), 1e-9 * pc.E_star);
+  EXPECT_NEAR(pc.G_star, 1.0 / ((2 - nu) / G1 + (2 - nu) / G2), 1e-9 * pc.G_star);
+  // Symmetric table.
+  EXPECT_EQ(t.pair(1, 0).E_star, pc.E_star);
+  // beta(e): ln(0.709)/sqrt(ln^2 + pi^2)
+  const double l = std::log(0.709);
+  EXPECT_NEAR(pc.beta, l / std::sqrt(l * l + std::numbers::pi * std::numbers::pi), 1e-15);
+  EXPECT_NEAR(kernels::betaFromRestitution(0.709), pc.beta, 1e-15);
+  EXPECT_EQ(kernels::betaFromRestitution(1.0), 0.0);
+}
+
+TEST(Kernels, UndefinedPairIsAClearError) {
+  MaterialTable t = seedAndPlexiglass();
+  t.addMaterial({"steel", 7800.0, 7.9e10, 0.3});
+  try {
+    (void)t.pair(t.index("steel"), t.index("seed"));
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("steel"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("seed"), std::string::npos);
+  }
+  EXPECT_THROW(t.index("rubber"), InputError);
+}
+
+TEST(Kernels, InvalidMaterialsAndPairsAreRejected) {
+  MaterialTable t;
+  EXPECT_THROW(t.addMaterial({"a", -1.0, 1e8, 0.3}), InputError);
+  EXPECT_THROW(t.addMaterial({"a", 1000.0, std::nan(""), 0.3}), InputError);
+  EXPECT_THROW(t.addMaterial({"a", 1000.0, 1e8, 0.5}), InputError);
+  t.addMaterial({"a", 1000.0, 1e8, 0.3});
+  EXPECT_THROW(t.addMaterial({"a", 1000.0, 1e8, 0.3}), InputError);
+  PairParameters p;
+  p.restitution = 0.0;
+  EXPECT_THROW(t.setPair(0, 0, p), InputError);
+  p.restitution = 0.5;
+  p.static_friction = -0.1;
+  EXPECT_THROW(t.setPair(0, 0, p), InputError);
+  p.static_friction = 0.1;
+  p.rolling_friction = std::nan("");
+  EXPECT_THROW(t.setPair(0, 0, p), InputError);
+}
+
+TEST(Kernels, HertzForceStiffnessAndMindlin) {
+  const double E = 1e9, R = 2e-3, d = 1e-5, G = 3e8;
+  EXPECT_NEAR(kernels::hertzForce(E, R, d), 4.0 / 3.0 * E * std::sqrt(R) * std::pow(d, 1.5), 1e-12);
+  // Sn is the derivative of Fn: central difference.
+  const double h = 1e-10;
+  const double dF = (kernels::hertzForce(E, R, d + h) - kernels::hertzForce(E, R, d - h)) / (2 * h);
+  EXPECT_NEAR(kernels::hertzStiffness(E, R, d), dF, 1e-6 * dF);
+  EXPECT_NEAR(kernels::mindlinStiffness(G, R, d), 8.0 * G * std::sqrt(R * d), 1e-9);
+  EXPECT_NEAR(kernels::dampingCoefficient(-0.3, 100.0, 2.0), 2.0 * std::sqrt(5.0 / 6.0) * 0.3 * std::sqrt(200.0), 1e-12);
+}
+
+TEST(Kernels, CoulombLimitAndSpringRotation) {
+  MaterialTable t = seedAndPlexiglass();
+  const PairConstants& pc = t.pair(0, 0);
+  kernels::ContactInput c{};
+  c.n = Vec3::UnitZ();
+  c.overlap = 1e-5;
+  c.R_star = 2e-3;
+  c.m_star = 1e-4;
+  c.dt = 1e-6;
+  c.v_rel = Vec3(1.0, 0.0, 0.0);  // fast sliding: must hit the limit
+  kernels::ContactHistory h;
+  kernels::ContactResult r;
+  for (int k = 0; k < 10; ++k) {  // |Ft| never exceeds the limit, from the first step on
+    r = kernels::evaluate(pc, c, h);
+    EXPECT_LE(r.tangential_force.norm(), 0.2 * r.fn * (1 + 1e-12));
+  }
+  EXPECT_NEAR(r.tangential_force.norm(), 0.2 * r.fn, 1e-12 * r.fn);
+  EXPECT_LT(r.tangential_force.x(), 0.0);  // opposes the sliding
+  // The spring was scaled back to the Coulomb limit.
+  EXPECT_NEAR(kernels::mindlinStiffness(pc.G_star, c.R_star, c.overlap) * h.shear.norm(), 0.2 * r.fn, 1e-9 * r.fn);
+  // Spring history is rotated into a new tangent plane with its magnitude kept.
+  kernels::ContactHistory h2;
+  h2.shear = Vec3(1e-7, 0.0, 0.0);
+  c.v_rel.setZero();
+  c.n = Vec3(std::sin(0.1), 0.0, std::cos(0.1));
+  (void)kernels::evaluate(pc, c, h2);
+  EXPECT_NEAR(h2.shear.dot(c.n), 0.0, 1e-20);
+  EXPECT_NEAR(h2.shear.norm(), 1e-7, 1e-18);
+}
+
+TEST(Kernels, NoAttraction) {
+  MaterialTable t = seedAndPlexiglass();
+  kernels::ContactInput c{};
+  c.n = Vec3::UnitZ();
+  c.overlap = 1e-7;
+  c.R_star = 2e-3;
+  c.m_star = 1e-4;
+  c.dt = 1e-6;
+  c.v_rel = Vec3(0.0, 0.0, 5.0);  // separating fast: damping exceeds elastic force
+  kernels::ContactHistory h;
+  EXPECT_EQ(kernels::evaluate(t.pair(0, 0), c, h).fn, 0.0);
+}
+
+TEST(Kernels, RollingModels) {
+  MaterialTable t = seedAndPlexiglass();
+  PairParameters p;
+  p.restitution = 0.5;
+  p.static_friction = 0.5;
+  p.rolling_friction = 0.1;
+  kernels::ContactInput c{};
+  c.n = Vec3::UnitZ();
+  c.overlap = 1e-5;
+  c.R_star = 2e-3;
+  c.m_star = 1e-4;
+  c.dt = 1e-6;
+  c.lever_i = 3e-3;
+  c.lever_j = 4e-3;
+  c.R_roll = 1e-3;
+  c.I_roll = 1e-9;
+  c.omega_i = Vec3(0.0, 2.0, 0.0);
+  c.omega_j = Vec3(1.0, 0.0, 0.0);
+  for (auto model : {RollingModel::Standard, RollingModel::Rvd, RollingModel::Epsd}) {
+    p.rolling_model = model;
+    t.setPair(0, 0, p);
+    kernels::ContactHistory h;
+    const auto r = kernels::evaluate(t.pair(0, 0), c, h);
+    if (model == RollingModel::Standard) {
+      // Each body: -mu_r Fn R_i w_i/|w_i| with its own omega and lever arm.
+      EXPECT_NEAR(r.roll_torque_i.y(), -0.1 * r.fn * 3e-3, 1e-12 * r.fn);
+      EXPECT_NEAR(r.roll_torque_j.x(), -0.1 * r.fn * 4e-3, 1e-12 * r.fn);
+    } else if (model == RollingModel::Rvd) {
+      const Vec3 w = (c.omega_i - c.omega_j).normalized();
+      EXPECT_NEAR((r.roll_torque_i + 0.1 * r.fn * 1e-3 * w).norm(), 0.0, 1e-12 * r.fn);
+      EXPECT_NEAR((r.roll_torque_i + r.roll_torque_j).norm(), 0.0, 1e-15);
+    } else {
+      // First step: spring torque -k_r w dt, plus damping -eta_r 2 sqrt(I_r k_r) w (below the limit).
+      const Vec3 w = c.omega_i - c.omega_j;  // already perpendicular to n
+      const double kr = 2.25 * kernels::hertzStiffness(t.pair(0, 0).E_star, c.R_star, c.overlap) * 0.01 * 1e-6;
+      EXPECT_NEAR((h.roll + kr * w * c.dt).norm(), 0.0, 1e-12 * kr * c.dt);
+      const Vec3 expected = h.roll - 0.3 * 2.0 * std::sqrt(c.I_roll * kr) * w;
+      EXPECT_NEAR((r.roll_torque_i - expected).norm(), 0.0, 1e-12 * expected.norm());
+      EXPECT_LT(h.roll.norm(), 0.1 * 1e-3 * r.fn);
+    }
+  }
+}
+
+TEST(TimeStep, RayleighAndHertzClosedForms) {
+  // Seed values of the paper: r = 4.4 mm, rho = 1197, G = 1.37e8, nu = 0.4.
+  const double dtR = rayleighTimeStep(4.4e-3, 1197.0, 1.37e8, 0.4);
+  EXPECT_NEAR(dtR, std::numbers::pi * 4.4e-3 * std::sqrt(1197.0 / 1.37e8) / (0.1631 * 0.4 + 0.8766), 1e-15);
+  // Hertz time equals 2 * integral of d(delta)/v(delta) for an elastic impact.
+  const double m = 1e-3, R = 2e-3, E = 1e8, v = 1.0;
+  const double k = 4.0 / 3.0 * E * std::sqrt(R);
+  const double dmax = std::pow(15.0 * m * v * v / (16.0 * E * std::sqrt(R)), 0.4);
+  // integral_0^1 dx / sqrt(1 - x^2.5) = B(0.4, 0.5) / 2.5
+  const double I = std::tgamma(0.4) * std::tgamma(0.5) / std::tgamma(0.9) / 2.5;
+  (void)k;
+  EXPECT_NEAR(hertzContactTime(m, R, E, v), 2.0 * I * dmax / v, 2e-3 * hertzContactTime(m, R, E, v));
+}

@@ -1,0 +1,118 @@
+// Fast paths against slow references: cell grid vs brute force, and the
+// state after a settling pile identical for 1, 2 and 4 threads.
+#include "TestUtil.hpp"
+#include "dem/NeighborList.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+using namespace seeddem;
+using seeddem::test::Vec3;
+
+TEST(NeighborList, CellGridEqualsBruteForceOnRandomPolydisperseScenes) {
+  std::mt19937_64 gen(42);
+  for (int scene = 0; scene < 20; ++scene) {
+    std::uniform_real_distribution<double> U(0.0, 1.0);
+    const int n = 200 + 100 * scene;
+    const double box = 0.02 + 0.01 * scene;
+    std::vector<Vec3> x(n);
+    std::vector<double> r(n);
+    std::vector<int32_t> body(n);
+    for (int i = 0; i < n; ++i) {
+      x[i] = Vec3(U(gen), U(gen), U(gen) * (scene % 3 == 0 ? 0.1 : 1.0)) * box;
+      // Polydisperse: radii spanning a factor 10, a few large ones.
+      r[i] = (U(gen) < 0.05 ? 3e-3 : 3e-4 + 1.5e-3 * U(gen));
+      // Consecutive spheres grouped into "clumps" of 1-4 spheres.
+      body[i] = (i == 0) ? 0 : body[i - 1] + (U(gen) < 0.4 ? 0 : 1);
+    }
+    const double skin = 1e-4 * (scene % 4);
+    std::vector<dem::SpherePair> a, b;
+    dem::findPairsCellGrid({x, r, body, skin}, a, 2);
+    dem::findPairsBruteForce({x, r, body, skin}, b);
+    ASSERT_EQ(a, b) << "scene " << scene;
+    EXPECT_GT(b.size(), 0u);
+    for (const auto& p : b) EXPECT_NE(body[p.i], body[p.j]);
+  }
+  // Degenerate inputs: empty, single sphere, all spheres at one point.
+  std::vector<dem::SpherePair> a;
+  dem::findPairsCellGrid({{}, {}, {}, 0.0}, a);
+  EXPECT_TRUE(a.empty());
+  std::vector<Vec3> x(5, Vec3(1, 2, 3));
+  std::vector<double> r(5, 1e-3);
+  std::vector<int32_t> body{0, 1, 2, 3, 4};
+  dem::findPairsCellGrid({x, r, body, 0.0}, a);
+  EXPECT_EQ(a.size(), 10u);
+}
+
+namespace {
+
+/// A settling pile of polydisperse spheres and a few two-sphere clumps in an
+/// open box of five planes, at the paper's seed stiffness.
+dem::Simulation settlingPile(int threads) {
+  dem::MaterialTable mt;
+  mt.addMaterial({"seed", 1197.0, 1.37e8, 0.4});
+  mt.addMaterial({"plexiglass", 2700.0, 2.5e10, 0.4});
+  mt.setPair("seed", "seed", test::pairParams(0.37, 0.2, 0.01, dem::RollingModel::Standard));
+  mt.setPair("seed", "plexiglass", test::pairParams(0.709, 0.459, 0.0931, dem::RollingModel::Epsd));
+  dem::SimulationConfig cfg;
+  cfg.threads = threads;
+  dem::Simulation sim(std::move(mt), cfg);
+  std::mt19937_64 gen(7);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  const int pair_t = sim.addTemplate(dem::ClumpTemplate::fromSpheres(
+      "pair", {{Vec3(-1.2e-3, 0, 0), 2e-3}, {Vec3(1.2e-3, 0, 0), 1.6e-3}}));
+  int k = 0;
+  for (int iz = 0; iz < 8; ++iz)
+    for (int iy = 0; iy < 6; ++iy)
+      for (int ix = 0; ix < 6; ++ix, ++k) {
+        const Vec3 p(-0.0125 + 0.005 * ix, -0.0125 + 0.005 * iy, 0.003 + 0.0055 * iz);
+        const Vec3 v(0.2 * (U(gen) - 0.5), 0.2 * (U(gen) - 0.5), -0.4 - 0.4 * U(gen));
+        if (k % 7 == 0) {
+          dem::BodyInit b;
+          b.template_id = pair_t;
+          b.material = 0;
+          b.position = p;
+          b.velocity = v;
+          b.orientation = dem::Quat(Eigen::AngleAxisd(6.0 * U(gen), Vec3(U(gen), U(gen), U(gen)).normalized()));
+          sim.addBody(b);
+        } else {
+          test::addSphere(sim, 1.5e-3 + 0.9e-3 * U(gen), p, v, Vec3::Zero(), 0);
+        }
+      }
+  const double h = 0.016;
+  sim.addWall(std::make_unique<dem::PlaneWall>(Vec3::Zero(), Vec3::UnitZ(), 1));
+  sim.addWall(std::make_unique<dem::PlaneWall>(Vec3(-h, 0, 0), Vec3::UnitX(), 1));
+  sim.addWall(std::make_unique<dem::PlaneWall>(Vec3(h, 0, 0), -Vec3::UnitX(), 1));
+  sim.addWall(std::make_unique<dem::PlaneWall>(Vec3(0, -h, 0), Vec3::UnitY(), 1));
+  sim.addWall(std::make_unique<dem::PlaneWall>(Vec3(0, h, 0), -Vec3::UnitY(), 1));
+  sim.setTimeStep(4e-6);
+  return sim;
+}
+
+}  // namespace
+
+TEST(Determinism, OneTwoAndFourThreadsGiveBitwiseIdenticalStates) {
+  std::vector<uint64_t> hashes;
+  for (int threads : {1, 2, 4}) {
+    auto sim = settlingPile(threads);
+    const double pe0 = sim.potentialEnergy();
+    sim.run(10000);
+    // It is a real pile: bodies fell and touch each other and the walls.
+    EXPECT_LT(sim.potentialEnergy(), pe0);
+    EXPECT_GT(sim.activeContactCount(), sim.bodies().size() / 2);
+    EXPECT_GT(sim.neighborRebuilds(), 1);
+    hashes.push_back(sim.stateHash());
+  }
+  EXPECT_EQ(hashes[0], hashes[1]);
+  EXPECT_EQ(hashes[0], hashes[2]);
+}
+
+TEST(Determinism, SameInputSameStateAndHashSeesChanges) {
+  auto a = settlingPile(2), b = settlingPile(2);
+  a.run(500);
+  b.run(500);
+  EXPECT_EQ(a.stateHash(), b.stateHash());
+  b.setBodyVelocity(3, b.bodies().v[3] + Vec3(1e-12, 0, 0), b.bodies().omega[3]);
+  EXPECT_NE(a.stateHash(), b.stateHash());
+}
