@@ -6,7 +6,7 @@ find_package(nlohmann_json REQUIRED)
 find_package(PNG REQUIRED)
 
 file(GLOB SEEDDEM_METERING_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-list(REMOVE_ITEM SEEDDEM_METERING_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
+list(REMOVE_ITEM SEEDDEM_METERING_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp ${CMAKE_CURRENT_SOURCE_DIR}/bench.cpp)
 add_library(seeddem_metering STATIC ${SEEDDEM_METERING_SOURCES})
 add_library(seeddem::metering ALIAS seeddem_metering)
 target_include_directories(seeddem_metering PUBLIC ${PROJECT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})

@@ -10,6 +10,6 @@ foreach(lib dem geometry metering)
     target_compile_definitions(seeddem_${lib}_tests PRIVATE
       SEEDDEM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
       SEEDDEM_SEEDDEM_EXE="$<TARGET_FILE:seeddem>")
-    gtest_discover_tests(seeddem_${lib}_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${lib})
+    gtest_discover_tests(seeddem_${lib}_tests DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${lib})
   endif()
 endforeach()

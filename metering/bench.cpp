@@ -1,0 +1,152 @@
+// seeddem_bench: throughput of the solver on settled piles (not a test).
+//   seeddem_bench [--quick] [--csv FILE]
+// Cases (issue #2): (a) 10 000 monodisperse spheres of 5 mm diameter settling
+// in a box, (b) 1 000 horse-tooth clumps (sizes sampled) settling, both at the
+// paper's seed stiffness (G = 1.37e8 Pa, rho = 1197 kg/m^3, nu = 0.4) against
+// plexiglass walls. Each case is filled on a lattice, settled, and then timed
+// for 1 and 2 threads on the same settled state.
+#include "metering/Scenario.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+
+using namespace seeddem;
+
+namespace {
+
+std::string pileScenario(const std::string& fill, double half_width) {
+  std::ostringstream s;
+  s << R"([simulation]
+duration = 1.0
+gravity = [0.0, 0.0, -9.81]
+[materials.seed]
+density = 1197.0
+shear_modulus = 1.37e8
+poisson_ratio = 0.4
+[materials.plexiglass]
+density = 2700.0
+shear_modulus = 2.5e10
+poisson_ratio = 0.4
+[[pairs]]
+materials = ["seed", "seed"]
+restitution = 0.37
+static_friction = 0.2
+rolling_friction = 0.0042
+[[pairs]]
+materials = ["seed", "plexiglass"]
+restitution = 0.709
+static_friction = 0.459
+rolling_friction = 0.0931
+)" << fill;
+  const double h = half_width;
+  auto wall = [&](const char* p, const char* n) {
+    s << "[[walls]]\ntype = \"plane\"\nmaterial = \"plexiglass\"\npoint = " << p << "\nnormal = " << n << "\n";
+  };
+  std::ostringstream px, mx, py, my;
+  px << "[" << h << ", 0.0, 0.0]";
+  mx << "[" << -h << ", 0.0, 0.0]";
+  py << "[0.0, " << h << ", 0.0]";
+  my << "[0.0, " << -h << ", 0.0]";
+  wall("[0.0, 0.0, 0.0]", "[0.0, 0.0, 1.0]");
+  wall(mx.str().c_str(), "[1.0, 0.0, 0.0]");
+  wall(px.str().c_str(), "[-1.0, 0.0, 0.0]");
+  wall(my.str().c_str(), "[0.0, 1.0, 0.0]");
+  wall(py.str().c_str(), "[0.0, -1.0, 0.0]");
+  return s.str();
+}
+
+struct Timing {
+  double steps_per_s, sphere_steps_per_s, contacts_per_s, contacts_per_step;
+};
+
+Timing timeSteps(dem::Simulation& sim, long steps) {
+  long contacts = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (long k = 0; k < steps; ++k) {
+    sim.step();
+    contacts += static_cast<long>(sim.activeContactCount());
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return {static_cast<double>(steps) / wall, static_cast<double>(steps * static_cast<long>(sim.spheres().size())) / wall,
+          static_cast<double>(contacts) / wall, static_cast<double>(contacts) / static_cast<double>(steps)};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  bool quick = false;
+  std::string csv;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--quick")) quick = true;
+    else if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv = argv[++i];
+    else {
+      std::fprintf(stderr, "usage: seeddem_bench [--quick] [--csv FILE]\n");
+      return 2;
+    }
+  }
+  struct Case {
+    const char* name;
+    std::string toml;
+    double settle;  // [s] simulated before timing
+  };
+  const double hw_sph = 0.0325, hw_ht = 0.04;
+  const Case cases[] = {
+      {"spheres_10k_d5mm",
+       pileScenario(R"([[fill]]
+shape = "sphere"
+radius = 0.0025
+count = 10000
+material = "seed"
+box_min = [-0.0325, -0.0325, 0.0]
+box_max = [0.0325, 0.0325, 0.2]
+spacing = 0.0052
+)",
+                    hw_sph),
+       quick ? 0.02 : 0.15},
+      {"horse_tooth_1k",
+       pileScenario(R"([[fill]]
+shape = "horse-tooth"
+sizes = "sampled"
+count = 1000
+material = "seed"
+box_min = [-0.04, -0.04, 0.0]
+box_max = [0.04, 0.04, 0.3]
+)",
+                    hw_ht),
+       quick ? 0.02 : 0.25},
+  };
+  std::ofstream out;
+  if (!csv.empty()) {
+    out.open(csv);
+    out << "case,bodies,spheres,threads,time_step_s,contacts_per_step,steps_per_s,sphere_steps_per_s,contacts_per_s\n";
+  }
+  std::printf("hardware threads: %u\n", std::thread::hardware_concurrency());
+  for (const Case& c : cases) {
+    const metering::Scenario s = metering::parseScenario(c.toml, c.name);
+    dem::Simulation sim = metering::buildSimulation(s);
+    sim.setThreads(2);
+    const long settle_steps = static_cast<long>(c.settle / sim.timeStep());
+    const auto t0 = std::chrono::steady_clock::now();
+    sim.run(settle_steps);
+    const double settle_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("%s: %zu bodies, %zu spheres, dt %.3g s; settled %.3g s (%ld steps) in %.1f s wall, KE %.3e J\n",
+                c.name, sim.bodies().size(), sim.spheres().size(), sim.timeStep(), c.settle, settle_steps, settle_wall,
+                sim.kineticEnergy());
+    for (int threads : {1, 2}) {
+      sim.setThreads(threads);
+      const Timing t = timeSteps(sim, quick ? 200 : 2000);
+      std::printf("  %d thread(s): %8.0f steps/s  %.3e sphere-steps/s  %.3e contacts/s  (%.0f contacts/step)\n", threads,
+                  t.steps_per_s, t.sphere_steps_per_s, t.contacts_per_s, t.contacts_per_step);
+      if (out)
+        out << c.name << "," << sim.bodies().size() << "," << sim.spheres().size() << "," << threads << ","
+            << sim.timeStep() << "," << t.contacts_per_step << "," << t.steps_per_s << "," << t.sphere_steps_per_s << ","
+            << t.contacts_per_s << "\n";
+    }
+  }
+  return 0;
+}
