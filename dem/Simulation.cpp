@@ -246,6 +246,13 @@ std::string Simulation::setTimeStep(double dt, double max_impact_speed) {
   return {};
 }
 
+void Simulation::setThreads(int threads) {
+  config_.threads = threads;
+  impl_->threads = threads > 0 ? threads : omp_get_max_threads();
+}
+
+int Simulation::threads() const { return impl_->threads; }
+
 void Simulation::setBodyVelocity(int b, const Vec3& v, const Vec3& omega) {
   const auto i = static_cast<size_t>(b);
   if (bodies_.fixed.at(i)) return;

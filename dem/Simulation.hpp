@@ -103,6 +103,9 @@ class Simulation {
   const SphereArrays& spheres() const { return spheres_; }
   const MaterialTable& materials() const { return materials_; }
   const SimulationConfig& config() const { return config_; }
+  /// Changes the OpenMP thread count (results do not depend on it).
+  void setThreads(int threads);
+  int threads() const;
   /// Overwrites a body's velocities (e.g. to set up a test); also sets L.
   void setBodyVelocity(int b, const Vec3& v, const Vec3& omega);
 
