@@ -1,6 +1,7 @@
 #include "dem/PlaneWall.hpp"
 
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 namespace seeddem::dem {
@@ -41,6 +42,11 @@ void PlaneWall::contacts(const SphereView& s, int32_t begin, int32_t end, std::v
     }
     out.push_back(c);
   }
+}
+
+double PlaneWall::displacementBound(double t0, double t1) const {
+  if (motion_.angular_speed != 0.0) return std::numeric_limits<double>::infinity();
+  return (motion_.displacement(t1) - motion_.displacement(t0)).norm();
 }
 
 std::string PlaneWall::describe() const {

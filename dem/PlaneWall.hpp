@@ -19,6 +19,8 @@ class PlaneWall final : public Wall {
   void contacts(const SphereView& spheres, int32_t begin, int32_t end,
                 std::vector<WallContact>& out) const override;
   std::string describe() const override;
+  /// 0 when static, |v| x active time for a translating plane; infinite when it rotates.
+  double displacementBound(double t0, double t1) const override;
 
   const Vec3& point() const { return point_; }
   const Vec3& normal() const { return normal_; }

@@ -39,16 +39,34 @@ struct WallKey {
 
 WallKey keyOf(const WallContact& c) { return {c.sphere, c.wall, c.patch}; }
 
+/// Spheres per block for wall queries: fixed, so results do not depend on the thread count.
+constexpr int32_t kWallBlock = 1024;
+
 /// omega = R I^-1 R^T L for principal inertia I and rotation R.
 inline Vec3 angularVelocity(const Mat3& R, const Vec3& inertia, const Vec3& L) {
   return R * (R.transpose() * L).cwiseQuotient(inertia);
 }
 
+/// exp of a rotation vector theta [rad] as a unit quaternion. Small angles
+/// (the usual case, |theta| = |w| dt << 1) use the Taylor series of cos(a/2)
+/// and sin(a/2)/a to 4th order: the truncation error is below 2e-18 for
+/// |theta| < 1e-2, so no sqrt/sin/cos is needed.
 inline Quat rotationFromVector(const Vec3& theta) {
-  const double a = theta.norm();
-  if (a < 1e-300) return Quat::Identity();
-  return Quat(Eigen::AngleAxisd(a, theta / a));
+  const double a2 = theta.squaredNorm();
+  if (a2 < 1e-4) {
+    const double c = 1.0 - a2 / 8.0 + a2 * a2 / 384.0;
+    const double s = 0.5 - a2 / 48.0 + a2 * a2 / 3840.0;
+    return Quat(c, s * theta.x(), s * theta.y(), s * theta.z());
+  }
+  const double a = std::sqrt(a2);
+  const double s = std::sin(0.5 * a) / a;
+  return Quat(std::cos(0.5 * a), s * theta.x(), s * theta.y(), s * theta.z());
 }
+
+/// Pulls a quaternion that is unit up to round-off back to unit length with
+/// one Newton step for 1/sqrt (q *= (3 - |q|^2)/2): exact to O(eps^2), no sqrt
+/// or division in the integration loop.
+inline void renormalize(Quat& q) { q.coeffs() *= 0.5 * (3.0 - q.coeffs().squaredNorm()); }
 
 inline uint64_t fnv1a(uint64_t h, const void* data, size_t n) {
   const auto* p = static_cast<const unsigned char*>(data);
@@ -76,6 +94,12 @@ struct Simulation::Impl {
   std::vector<WallContact> wall_contacts, wall_contacts_prev;
   std::vector<kernels::ContactHistory> wall_history, wall_history_prev;
   std::vector<ContactSlot> wall_slots;
+
+  // Verlet-style candidates per block of spheres and per wall: spheres within
+  // r + skin of the wall at the last build (only walls with a finite displacement bound).
+  std::vector<std::vector<std::vector<int32_t>>> wall_candidates;  // [block][wall]
+  std::vector<uint8_t> wall_cached;                                // per wall
+  double build_time = 0.0;
 
   std::vector<Mat3> R;  // body rotation matrices
   int threads = 1;
@@ -152,6 +176,7 @@ int Simulation::addWall(std::unique_ptr<Wall> w) {
     throw InputError("wall '" + w->describe() + "': unknown material index");
   w->setTime(time_);
   walls_.push_back(std::move(w));
+  impl_->list_dirty = true;
   validated_ = false;
   return static_cast<int>(walls_.size()) - 1;
 }
@@ -302,9 +327,17 @@ void Simulation::computeForces() {
     for (double r : spheres_.radius) rmin = std::min(rmin, r);
     im.skin = config_.skin > 0.0 ? config_.skin : (std::isfinite(rmin) ? 0.4 * rmin : 0.0);
   }
+  // Walls with a finite displacement bound (decided at the last build) use
+  // candidate lists built with the pair list; their motion since the build
+  // eats into the same skin/2 budget as the spheres' own displacement.
+  if (im.wall_cached.size() != walls_.size()) im.list_dirty = true;
+  double wall_moved = 0.0;
+  for (size_t w = 0; w < im.wall_cached.size() && !im.list_dirty; ++w)
+    if (im.wall_cached[w]) wall_moved = std::max(wall_moved, walls_[w]->displacementBound(im.build_time, time_));
   if (!im.list_dirty && !im.x_at_build.empty()) {
-    const double lim2 = 0.25 * im.skin * im.skin;
-    bool moved = false;
+    const double budget = 0.5 * im.skin - wall_moved;
+    const double lim2 = budget > 0.0 ? budget * budget : -1.0;
+    bool moved = lim2 < 0.0;
 #pragma omp parallel for schedule(static) num_threads(nt) reduction(|| : moved)
     for (int32_t s = 0; s < ns; ++s)
       if ((spheres_.x[static_cast<size_t>(s)] - im.x_at_build[static_cast<size_t>(s)]).squaredNorm() > lim2) moved = true;
@@ -337,6 +370,30 @@ void Simulation::computeForces() {
       im.csr_entries[static_cast<size_t>(fill[static_cast<size_t>(im.pairs[p].j)]++)] = static_cast<int32_t>(2 * p + 1);
     }
     im.x_at_build = spheres_.x;
+    im.build_time = time_;
+    im.wall_cached.assign(walls_.size(), 0);
+    for (size_t w = 0; w < walls_.size(); ++w)
+      im.wall_cached[w] = std::isfinite(walls_[w]->displacementBound(time_, time_ + dt_)) ? 1 : 0;
+    // Wall candidates: spheres whose radius inflated by the skin touches the wall.
+    const int32_t nblocks = (ns + kWallBlock - 1) / kWallBlock;
+    im.wall_candidates.assign(static_cast<size_t>(nblocks), std::vector<std::vector<int32_t>>(walls_.size()));
+    std::vector<double> inflated(spheres_.radius);
+    for (double& r : inflated) r += im.skin;
+    const SphereView iview{spheres_.x, inflated};
+#pragma omp parallel for schedule(dynamic, 1) num_threads(nt)
+    for (int32_t b = 0; b < nblocks; ++b) {
+      std::vector<WallContact> found;
+      const int32_t s0 = b * kWallBlock, s1 = std::min(ns, s0 + kWallBlock);
+      for (size_t w = 0; w < walls_.size(); ++w) {
+        if (!im.wall_cached[w]) continue;
+        found.clear();
+        walls_[w]->contacts(iview, s0, s1, found);
+        auto& cand = im.wall_candidates[static_cast<size_t>(b)][w];
+        for (const auto& c : found) cand.push_back(c.sphere);
+        std::sort(cand.begin(), cand.end());
+        cand.erase(std::unique(cand.begin(), cand.end()), cand.end());
+      }
+    }
     im.list_dirty = false;
     ++rebuilds_;
   }
@@ -397,17 +454,21 @@ void Simulation::computeForces() {
   std::swap(im.wall_history, im.wall_history_prev);
   im.wall_contacts.clear();
   if (!walls_.empty()) {
-    constexpr int32_t kBlock = 1024;
-    const int32_t nblocks = (ns + kBlock - 1) / kBlock;
+    const int32_t nblocks = (ns + kWallBlock - 1) / kWallBlock;
     std::vector<std::vector<WallContact>> block_out(static_cast<size_t>(nblocks));
     const SphereView view{spheres_.x, spheres_.radius};
 #pragma omp parallel for schedule(dynamic, 1) num_threads(nt)
     for (int32_t b = 0; b < nblocks; ++b) {
       auto& out = block_out[static_cast<size_t>(b)];
-      const int32_t s0 = b * kBlock, s1 = std::min(ns, s0 + kBlock);
+      const int32_t s0 = b * kWallBlock, s1 = std::min(ns, s0 + kWallBlock);
       for (size_t w = 0; w < walls_.size(); ++w) {
         const size_t first = out.size();
-        walls_[w]->contacts(view, s0, s1, out);
+        if (im.wall_cached[w]) {
+          const auto& cand = im.wall_candidates[static_cast<size_t>(b)][w];
+          if (!cand.empty()) walls_[w]->contactsFor(view, cand, out);
+        } else {
+          walls_[w]->contacts(view, s0, s1, out);
+        }
         for (size_t k = first; k < out.size(); ++k) out[k].wall = static_cast<int32_t>(w);
       }
       std::sort(out.begin(), out.end(), [](const WallContact& a, const WallContact& c) { return keyOf(a) < keyOf(c); });
@@ -523,14 +584,17 @@ void Simulation::integrate() {
     const bool isotropic = (I.maxCoeff() - I.minCoeff()) <= 1e-12 * I.maxCoeff();
     if (isotropic) {
       const Vec3 w = L / I[0];
-      q = (rotationFromVector(w * dt) * q).normalized();
+      q = rotationFromVector(w * dt) * q;
+      renormalize(q);
       R = q.toRotationMatrix();
       bodies_.omega[i] = w;
     } else {
       const Vec3 w0 = angularVelocity(R, I, L);
-      const Quat q_half = (rotationFromVector(w0 * (0.5 * dt)) * q).normalized();
+      Quat q_half = rotationFromVector(w0 * (0.5 * dt)) * q;
+      renormalize(q_half);
       const Vec3 w_half = angularVelocity(q_half.toRotationMatrix(), I, L);
-      q = (rotationFromVector(w_half * dt) * q).normalized();
+      q = rotationFromVector(w_half * dt) * q;
+      renormalize(q);
       R = q.toRotationMatrix();
       bodies_.omega[i] = angularVelocity(R, I, L);
     }

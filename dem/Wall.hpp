@@ -5,6 +5,7 @@
 #include "dem/Types.hpp"
 
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -42,6 +43,22 @@ class Wall {
                         std::vector<WallContact>& out) const = 0;
   /// Short human-readable description for logs.
   virtual std::string describe() const = 0;
+
+  /// Upper bound [m] on how far any point of the wall surface moves between
+  /// times t0 and t1 (t0 <= t1). The solver keeps a Verlet-style candidate
+  /// list of spheres near each wall and queries only those while
+  /// sphere displacement + this bound stays below skin/2. 0 for a static
+  /// wall; infinity (the default) means "unknown": the wall is then queried
+  /// for all spheres every step.
+  virtual double displacementBound(double /*t0*/, double /*t1*/) const {
+    return std::numeric_limits<double>::infinity();
+  }
+  /// contacts() for an explicit ascending list of sphere indices. The default
+  /// calls contacts() once per sphere; walls with a costly setup per call may override.
+  virtual void contactsFor(const SphereView& spheres, std::span<const int32_t> list,
+                           std::vector<WallContact>& out) const {
+    for (int32_t i : list) contacts(spheres, i, i + 1, out);
+  }
 };
 
 }  // namespace seeddem::dem

@@ -94,7 +94,7 @@ int main(int argc, char** argv) {
     std::string toml;
     double settle;  // [s] simulated before timing
   };
-  const double hw_sph = 0.0325, hw_ht = 0.04;
+  const double hw_sph = 0.05, hw_ht = 0.06;
   const Case cases[] = {
       {"spheres_10k_d5mm",
        pileScenario(R"([[fill]]
@@ -102,8 +102,8 @@ shape = "sphere"
 radius = 0.0025
 count = 10000
 material = "seed"
-box_min = [-0.0325, -0.0325, 0.0]
-box_max = [0.0325, 0.0325, 0.2]
+box_min = [-0.05, -0.05, 0.0]
+box_max = [0.05, 0.05, 0.16]
 spacing = 0.0052
 )",
                     hw_sph),
@@ -114,11 +114,11 @@ shape = "horse-tooth"
 sizes = "sampled"
 count = 1000
 material = "seed"
-box_min = [-0.04, -0.04, 0.0]
-box_max = [0.04, 0.04, 0.3]
+box_min = [-0.06, -0.06, 0.0]
+box_max = [0.06, 0.06, 0.37]
 )",
                     hw_ht),
-       quick ? 0.02 : 0.25},
+       quick ? 0.02 : 0.4},
   };
   std::ofstream out;
   if (!csv.empty()) {

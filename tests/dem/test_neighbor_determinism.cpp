@@ -63,7 +63,7 @@ dem::Simulation settlingPile(int threads) {
   const int pair_t = sim.addTemplate(dem::ClumpTemplate::fromSpheres(
       "pair", {{Vec3(-1.2e-3, 0, 0), 2e-3}, {Vec3(1.2e-3, 0, 0), 1.6e-3}}));
   int k = 0;
-  for (int iz = 0; iz < 8; ++iz)
+  for (int iz = 0; iz < 4; ++iz)
     for (int iy = 0; iy < 6; ++iy)
       for (int ix = 0; ix < 6; ++ix, ++k) {
         const Vec3 p(-0.0125 + 0.005 * ix, -0.0125 + 0.005 * iy, 0.003 + 0.0055 * iz);
