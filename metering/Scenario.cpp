@@ -51,8 +51,12 @@ class Reader {
     }
   }
 
+  /// The suffix to append to `path` for key `k` ("k" at the root, ".k" below it).
   static std::string key(const std::string& path, std::string_view k) {
-    return path.empty() ? std::string(k) : "." + std::string(k);
+    std::string s;
+    if (!path.empty()) s.push_back('.');
+    s.append(k);
+    return s;
   }
 
   const toml::node* get(const toml::table& t, std::string_view k) const { return t.get(k); }
