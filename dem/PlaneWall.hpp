@@ -19,6 +19,10 @@ class PlaneWall final : public Wall {
   void contacts(const SphereView& spheres, int32_t begin, int32_t end,
                 std::vector<WallContact>& out) const override;
   std::string describe() const override;
+  void setMotion(const Motion& motion) override {
+    motion_ = motion;
+    setTime(time_);
+  }
   /// 0 when static, |v| x active time for a translating plane; infinite when it rotates.
   double displacementBound(double t0, double t1) const override;
 

@@ -181,6 +181,13 @@ int Simulation::addWall(std::unique_ptr<Wall> w) {
   return static_cast<int>(walls_.size()) - 1;
 }
 
+void Simulation::setWallMotion(int i, const Motion& m) {
+  Wall& w = *walls_.at(static_cast<size_t>(i));
+  w.setMotion(m);
+  w.setTime(time_);
+  impl_->list_dirty = true;  // the wall's candidate list may no longer apply
+}
+
 void Simulation::validate() const {
   std::set<int> body_mats;
   for (int32_t m : bodies_.material) body_mats.insert(m);

@@ -79,6 +79,8 @@ class Simulation {
   /// Adds a wall; returns its index (reported as body -1-index in contacts).
   int addWall(std::unique_ptr<Wall> w);
   const Wall& wall(int i) const { return *walls_.at(static_cast<size_t>(i)); }
+  /// Replaces wall i's prescribed motion from now on (Wall::setMotion).
+  void setWallMotion(int i, const Motion& m);
   int wallCount() const { return static_cast<int>(walls_.size()); }
 
   /// Step size estimates for the current bodies and materials.

@@ -2,6 +2,7 @@
 // Walls are anything spheres touch that is not another particle: analytic
 // planes here, triangle meshes in geometry/. The solver only sees this
 // interface, so dem/ needs no mesh or file format.
+#include "dem/Motion.hpp"
 #include "dem/Types.hpp"
 
 #include <cstdint>
@@ -43,6 +44,12 @@ class Wall {
                         std::vector<WallContact>& out) const = 0;
   /// Short human-readable description for logs.
   virtual std::string describe() const = 0;
+
+  /// Replaces the prescribed motion (e.g. the repose cylinder starts lifting
+  /// once the fill has settled: a motion whose start lies in the future).
+  /// The pose must be continuous: the new motion should not move the wall at
+  /// the current time. Walls that cannot move throw InputError.
+  virtual void setMotion(const Motion& /*motion*/) { throw InputError("wall '" + describe() + "' cannot move"); }
 
   /// Upper bound [m] on how far any point of the wall surface moves between
   /// times t0 and t1 (t0 <= t1). The solver keeps a Verlet-style candidate

@@ -342,6 +342,69 @@ void parseFill(const Reader& r, const toml::table& t, const std::string& path, S
   }
 }
 
+void parseMaterialsAndPairs(const Reader& r, const toml::table& root, dem::MaterialTable& materials) {
+  // [materials.NAME]
+  const toml::node* matn = root.get("materials");
+  if (!matn) r.fail(&root, "materials", "missing table [materials.NAME]");
+  for (const auto& [k, v] : tableAt(r, *matn, "materials")) {
+    const std::string path = "materials." + std::string(k.str());
+    const toml::table& m = tableAt(r, v, path);
+    r.checkKeys(m, path, {"density", "shear_modulus", "young_modulus", "poisson_ratio"});
+    dem::Material mat;
+    mat.name = std::string(k.str());
+    mat.density = r.number(m, path, "density", std::nullopt, positive, "a density > 0 [kg/m^3]");
+    mat.poisson_ratio = r.number(m, path, "poisson_ratio", std::nullopt,
+                                 [](double p) { return p > -1.0 && p < 0.5; }, "a Poisson ratio in (-1, 0.5)");
+    const bool hasG = m.get("shear_modulus") != nullptr, hasE = m.get("young_modulus") != nullptr;
+    if (hasG == hasE) r.fail(&m, path, "give exactly one of shear_modulus or young_modulus [Pa]");
+    if (hasG) {
+      mat.shear_modulus = r.number(m, path, "shear_modulus", std::nullopt, positive, "a modulus > 0 [Pa]");
+    } else {
+      const double E = r.number(m, path, "young_modulus", std::nullopt, positive, "a modulus > 0 [Pa]");
+      mat.shear_modulus = E / (2.0 * (1.0 + mat.poisson_ratio));  // G = E / (2 (1 + nu))
+    }
+    materials.addMaterial(mat);
+  }
+  if (materials.size() == 0) r.fail(matn, "materials", "define at least one material");
+
+  // [[pairs]]
+  if (const toml::array* pairs = arrayOfTables(r, root, "pairs")) {
+    std::set<std::pair<int, int>> seen;
+    for (size_t k = 0; k < pairs->size(); ++k) {
+      const std::string path = "pairs[" + std::to_string(k) + "]";
+      const toml::table& p = *pairs->get(k)->as_table();
+      r.checkKeys(p, path, {"materials", "restitution", "static_friction", "rolling_friction", "rolling_model",
+                            "rolling_damping"});
+      const toml::node* mn = p.get("materials");
+      const toml::array* ma = mn ? mn->as_array() : nullptr;
+      if (!ma || ma->size() != 2 || !ma->get(0)->as_string() || !ma->get(1)->as_string())
+        r.fail(mn ? mn : &p, path + ".materials", "expected [\"material_a\", \"material_b\"]");
+      int ids[2];
+      for (int q = 0; q < 2; ++q) {
+        const std::string nm = ma->get(static_cast<size_t>(q))->as_string()->get();
+        auto id = materials.find(nm);
+        if (!id) r.fail(mn, path + ".materials", "unknown material '" + nm + "' (not in [materials])");
+        ids[q] = *id;
+      }
+      if (!seen.insert({std::min(ids[0], ids[1]), std::max(ids[0], ids[1])}).second)
+        r.fail(mn, path + ".materials", "this pair is defined twice");
+      dem::PairParameters pp;
+      pp.restitution = r.number(p, path, "restitution", std::nullopt, [](double e) { return e > 0.0 && e <= 1.0; },
+                                "a restitution coefficient in (0, 1]");
+      pp.static_friction = r.number(p, path, "static_friction", std::nullopt, nonnegative, "a friction coefficient >= 0");
+      pp.rolling_friction = r.number(p, path, "rolling_friction", 0.0, nonnegative, "a rolling friction coefficient >= 0");
+      pp.rolling_damping = r.number(p, path, "rolling_damping", 0.3, nonnegative, "a damping ratio >= 0 (epsd only)");
+      const std::string model = r.string(p, path, "rolling_model", std::string("standard"));
+      auto rm = dem::parseRollingModel(model);
+      if (!rm) r.fail(p.get("rolling_model"), path + ".rolling_model",
+                      "unknown rolling model '" + model + "' (expected " + dem::rollingModelNames() + ")");
+      pp.rolling_model = *rm;
+      materials.setPair(ids[0], ids[1], pp);
+    }
+  }
+
+}
+
 }  // namespace
 
 Scenario parseScenario(const std::string& text, const std::string& name, const std::filesystem::path& base_dir) {
@@ -383,65 +446,7 @@ Scenario parseScenario(const std::string& text, const std::string& name, const s
                                 "a speed >= 0 [m/s] (0 = estimate)");
   s.progress_interval = r.number(sim, "simulation", "progress_interval", 5.0, nonnegative, "seconds of wall time >= 0");
 
-  // [materials.NAME]
-  const toml::node* matn = root.get("materials");
-  if (!matn) r.fail(&root, "materials", "missing table [materials.NAME]");
-  for (const auto& [k, v] : tableAt(r, *matn, "materials")) {
-    const std::string path = "materials." + std::string(k.str());
-    const toml::table& m = tableAt(r, v, path);
-    r.checkKeys(m, path, {"density", "shear_modulus", "young_modulus", "poisson_ratio"});
-    dem::Material mat;
-    mat.name = std::string(k.str());
-    mat.density = r.number(m, path, "density", std::nullopt, positive, "a density > 0 [kg/m^3]");
-    mat.poisson_ratio = r.number(m, path, "poisson_ratio", std::nullopt,
-                                 [](double p) { return p > -1.0 && p < 0.5; }, "a Poisson ratio in (-1, 0.5)");
-    const bool hasG = m.get("shear_modulus") != nullptr, hasE = m.get("young_modulus") != nullptr;
-    if (hasG == hasE) r.fail(&m, path, "give exactly one of shear_modulus or young_modulus [Pa]");
-    if (hasG) {
-      mat.shear_modulus = r.number(m, path, "shear_modulus", std::nullopt, positive, "a modulus > 0 [Pa]");
-    } else {
-      const double E = r.number(m, path, "young_modulus", std::nullopt, positive, "a modulus > 0 [Pa]");
-      mat.shear_modulus = E / (2.0 * (1.0 + mat.poisson_ratio));  // G = E / (2 (1 + nu))
-    }
-    s.materials.addMaterial(mat);
-  }
-  if (s.materials.size() == 0) r.fail(matn, "materials", "define at least one material");
-
-  // [[pairs]]
-  if (const toml::array* pairs = arrayOfTables(r, root, "pairs")) {
-    std::set<std::pair<int, int>> seen;
-    for (size_t k = 0; k < pairs->size(); ++k) {
-      const std::string path = "pairs[" + std::to_string(k) + "]";
-      const toml::table& p = *pairs->get(k)->as_table();
-      r.checkKeys(p, path, {"materials", "restitution", "static_friction", "rolling_friction", "rolling_model",
-                            "rolling_damping"});
-      const toml::node* mn = p.get("materials");
-      const toml::array* ma = mn ? mn->as_array() : nullptr;
-      if (!ma || ma->size() != 2 || !ma->get(0)->as_string() || !ma->get(1)->as_string())
-        r.fail(mn ? mn : &p, path + ".materials", "expected [\"material_a\", \"material_b\"]");
-      int ids[2];
-      for (int q = 0; q < 2; ++q) {
-        const std::string nm = ma->get(static_cast<size_t>(q))->as_string()->get();
-        auto id = s.materials.find(nm);
-        if (!id) r.fail(mn, path + ".materials", "unknown material '" + nm + "' (not in [materials])");
-        ids[q] = *id;
-      }
-      if (!seen.insert({std::min(ids[0], ids[1]), std::max(ids[0], ids[1])}).second)
-        r.fail(mn, path + ".materials", "this pair is defined twice");
-      dem::PairParameters pp;
-      pp.restitution = r.number(p, path, "restitution", std::nullopt, [](double e) { return e > 0.0 && e <= 1.0; },
-                                "a restitution coefficient in (0, 1]");
-      pp.static_friction = r.number(p, path, "static_friction", std::nullopt, nonnegative, "a friction coefficient >= 0");
-      pp.rolling_friction = r.number(p, path, "rolling_friction", 0.0, nonnegative, "a rolling friction coefficient >= 0");
-      pp.rolling_damping = r.number(p, path, "rolling_damping", 0.3, nonnegative, "a damping ratio >= 0 (epsd only)");
-      const std::string model = r.string(p, path, "rolling_model", std::string("standard"));
-      auto rm = dem::parseRollingModel(model);
-      if (!rm) r.fail(p.get("rolling_model"), path + ".rolling_model",
-                      "unknown rolling model '" + model + "' (expected " + dem::rollingModelNames() + ")");
-      pp.rolling_model = *rm;
-      s.materials.setPair(ids[0], ids[1], pp);
-    }
-  }
+  parseMaterialsAndPairs(r, root, s.materials);
 
   dem::Rng rng(s.seed);
   TemplateCache cache;
@@ -515,6 +520,30 @@ Scenario parseScenario(const std::string& text, const std::string& name, const s
                                    w.where + ")");
   }
   return s;
+}
+
+dem::MaterialTable parseMaterials(const std::string& text, const std::string& name) {
+  Reader r(name);
+  toml::table root;
+  try {
+    root = toml::parse(text, name);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream s;
+    s << name << ":" << e.source().begin.line << ":" << e.source().begin.column << ": TOML syntax error: " << e.description();
+    throw InputError(s.str());
+  }
+  r.checkKeys(root, "", {"materials", "pairs"});
+  dem::MaterialTable m;
+  parseMaterialsAndPairs(r, root, m);
+  return m;
+}
+
+dem::MaterialTable loadMaterials(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file.string() + ": cannot open parameter file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return parseMaterials(ss.str(), file.string());
 }
 
 Scenario loadScenario(const std::filesystem::path& file) {

@@ -62,6 +62,11 @@ Scenario loadScenario(const std::filesystem::path& file);
 Scenario parseScenario(const std::string& text, const std::string& name,
                        const std::filesystem::path& base_dir = ".");
 
+/// Reads only [materials.NAME] and [[pairs]] (a parameter file, e.g.
+/// metering/params/paper.toml); same keys and messages as in scenarios.
+dem::MaterialTable parseMaterials(const std::string& text, const std::string& name);
+dem::MaterialTable loadMaterials(const std::filesystem::path& file);
+
 /// Builds the solver for a scenario (walls created, time step set). Returns
 /// the time-step warning, if any, through `warning`.
 dem::Simulation buildSimulation(const Scenario& s, std::string* warning = nullptr);
