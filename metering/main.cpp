@@ -5,6 +5,7 @@
 // Exit status: 0 success, 2 bad input (message on stderr), 1 internal error.
 #include "dem/Random.hpp"
 #include "dem/SeedShapes.hpp"
+#include "metering/ReposeTest.hpp"
 #include "metering/Runner.hpp"
 #include "metering/Scenario.hpp"
 
@@ -12,6 +13,7 @@
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
+#include <fstream>
 #include <iostream>
 
 using namespace seeddem;
@@ -38,6 +40,31 @@ int main(int argc, char** argv) {
   auto* ts = app.add_subcommand("timestep", "print the Rayleigh / Hertz time-step estimates of a scenario");
   std::string ts_file;
   ts->add_option("scenario", ts_file, "scenario file")->required();
+
+  auto* repose = app.add_subcommand("repose", "angle-of-repose test by cylinder lifting (docs/validation.md)");
+  metering::ReposeConfig rc;
+  double mu_r = -1.0;
+  std::vector<std::string> pair_mu;
+  std::string json_file, png_dir;
+  repose->add_option("--shape", rc.shape, "horse-tooth | prism | spherical | mix")->capture_default_str();
+  repose->add_option("--mix", rc.mix_ratio, "mix ratio horse-tooth prism spherical")->expected(3)->capture_default_str();
+  repose->add_option("--seeds", rc.seeds, "number of seeds")->capture_default_str();
+  repose->add_option("--mu-r", mu_r, "seed-seed rolling friction of the chosen shape (all shapes for mix)");
+  repose->add_option("--mu-r-pair", pair_mu, "inter-shape rolling friction, e.g. horse-tooth:prism=0.0092 (repeatable)");
+  repose->add_option("--seed", rc.seed, "random seed")->capture_default_str();
+  repose->add_option("--lift-speed", rc.lift_speed, "cylinder lift speed [m/s]")->capture_default_str();
+  repose->add_option("--params", rc.params, "materials and pairs file (default metering/params/paper.toml)");
+  repose->add_option("--cylinder", rc.cylinder, "tube mesh (default meshes/repose/cylinder.stl)");
+  repose->add_option("--rate", rc.rate, "seed generation rate [1/s]")->capture_default_str();
+  repose->add_option("--time-limit", rc.time_limit, "simulated time limit [s]")->capture_default_str();
+  repose->add_option("--stiffness-scale", rc.stiffness_scale, "multiply the seed shear modulus (reduced-stiffness option)")
+      ->capture_default_str();
+  repose->add_option("--time-step", rc.time_step, "time step [s] (default: recommended)");
+  repose->add_option("-t,--threads", rc.threads, "OpenMP threads (0 = all cores)");
+  repose->add_option("--json", json_file, "write the results as JSON");
+  repose->add_option("--png-dir", png_dir, "write one side-view PNG per azimuth here");
+  repose->add_option("-o,--output", rc.output, "HDF5 file: final state and time series");
+  repose->add_flag("-q,--quiet", rc.quiet, "no progress output");
 
   CLI11_PARSE(app, argc, argv);
   try {
@@ -66,6 +93,28 @@ int main(int argc, char** argv) {
           const auto sz = dem::sampleSizes(shape, rng);
           std::cout << dem::formatShapeReport(dem::shapeReport(shape, sz, dem::buildSeed(shape, sz))) << "\n";
         }
+    } else if (*repose) {
+      if (mu_r >= 0.0) rc.mu_r = mu_r;
+      for (const auto& p : pair_mu) {
+        const auto colon = p.find(':'), eq = p.find('=');
+        if (colon == std::string::npos || eq == std::string::npos || eq < colon)
+          throw dem::InputError("--mu-r-pair '" + p + "': expected SHAPE:SHAPE=VALUE");
+        rc.pair_mu_r.emplace_back(p.substr(0, colon), p.substr(colon + 1, eq - colon - 1), std::stod(p.substr(eq + 1)));
+      }
+      rc.angle.png_dir = png_dir;
+      // Fail on an unwritable JSON path before the run, not after it.
+      if (!json_file.empty() && !std::ofstream(json_file)) throw dem::InputError(json_file + ": cannot write the JSON file");
+      const auto r = metering::runRepose(rc);
+      const std::string js = metering::reposeJson(rc, r);
+      if (!json_file.empty()) std::ofstream(json_file) << js << "\n";
+      if (r.angle_error.empty())
+        std::printf("angle of repose %.2f deg (sd %.2f over %zu sides), pile height %.1f mm, base radius %.1f mm; %s at "
+                    "t = %.3f s; %ld steps in %.1f s wall\n",
+                    r.angle.angle_deg, r.angle.angle_sd_deg, r.angle.sides.size(), r.angle.pile_height * 1e3,
+                    r.angle.base_radius * 1e3, r.settled ? "at rest" : "NOT settled", r.settled ? r.settle_time : 0.0,
+                    r.steps, r.wall_time);
+      else
+        std::printf("no angle: %s\n", r.angle_error.c_str());
     } else if (*ts) {
       const metering::Scenario s = metering::loadScenario(ts_file);
       const dem::Simulation sim = metering::buildSimulation(s);

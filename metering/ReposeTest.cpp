@@ -1,0 +1,369 @@
+#include "metering/ReposeTest.hpp"
+
+#include "dem/Inserter.hpp"
+#include "dem/PlaneWall.hpp"
+#include "dem/Random.hpp"
+#include "dem/SeedShapes.hpp"
+#include "metering/Hdf5Writer.hpp"
+#include "metering/Scenario.hpp"
+#include "metering/WallFactory.hpp"
+
+#include <H5Cpp.h>
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+
+namespace seeddem::metering {
+namespace {
+
+using dem::InputError;
+using dem::Vec3;
+
+std::filesystem::path sourcePath(const char* rel) { return std::filesystem::path(SEEDDEM_SOURCE_DIR) / rel; }
+
+/// Seed shapes in insertion order: exact counts by largest remainder, shuffled.
+std::vector<dem::SeedShape> shapeSequence(const ReposeConfig& cfg, dem::Rng& rng) {
+  std::vector<dem::SeedShape> out;
+  if (cfg.shape != "mix") {
+    auto s = dem::parseSeedShape(cfg.shape);
+    if (!s) throw InputError("repose: unknown shape '" + cfg.shape + "' (expected " + dem::seedShapeNames() + " or mix)");
+    out.assign(static_cast<size_t>(cfg.seeds), *s);
+    return out;
+  }
+  if (cfg.mix_ratio.size() != 3) throw InputError("repose: the mix ratio needs three weights (horse-tooth:prism:spherical)");
+  const dem::SeedShape kinds[3] = {dem::SeedShape::HorseTooth, dem::SeedShape::Prism, dem::SeedShape::Spheroid};
+  const double total = cfg.mix_ratio[0] + cfg.mix_ratio[1] + cfg.mix_ratio[2];
+  if (!(total > 0.0) || *std::min_element(cfg.mix_ratio.begin(), cfg.mix_ratio.end()) < 0.0)
+    throw InputError("repose: mix ratio weights must be >= 0 with a positive sum");
+  long counts[3], assigned = 0;
+  std::vector<std::pair<double, int>> rem;
+  for (int k = 0; k < 3; ++k) {
+    const double exact = cfg.seeds * cfg.mix_ratio[static_cast<size_t>(k)] / total;
+    counts[k] = static_cast<long>(std::floor(exact));
+    assigned += counts[k];
+    rem.push_back({exact - static_cast<double>(counts[k]), k});
+  }
+  std::stable_sort(rem.begin(), rem.end(), [](auto a, auto b) { return a.first > b.first; });
+  for (size_t k = 0; assigned < cfg.seeds; ++k, ++assigned) ++counts[rem[k % 3].second];
+  for (int k = 0; k < 3; ++k) out.insert(out.end(), static_cast<size_t>(counts[k]), kinds[k]);
+  for (size_t k = out.size(); k > 1; --k) std::swap(out[k - 1], out[static_cast<size_t>(rng.uniformInt(k))]);
+  return out;
+}
+
+void setRolling(dem::MaterialTable& m, const std::string& a, const std::string& b, double mu) {
+  dem::PairParameters p = m.pair(m.index(a), m.index(b)).params;
+  p.rolling_friction = mu;
+  m.setPair(a, b, p);
+}
+
+double rmsSpeed(const dem::Simulation& sim) {
+  double m = 0.0;
+  for (size_t b = 0; b < sim.bodies().size(); ++b) m += sim.bodies().mass[b];
+  return m > 0.0 ? std::sqrt(2.0 * sim.kineticEnergy() / m) : 0.0;
+}
+
+}  // namespace
+
+ReposeResult runRepose(const ReposeConfig& cfg) {
+  if (cfg.seeds < 1 || cfg.seeds > 1000000) throw InputError("repose: --seeds must be between 1 and 1e6");
+  if (!(cfg.lift_speed > 0.0) || !std::isfinite(cfg.lift_speed)) throw InputError("repose: lift speed must be > 0 m/s");
+  if (!(cfg.stiffness_scale > 0.0 && cfg.stiffness_scale <= 1.0))
+    throw InputError("repose: stiffness scale must lie in (0, 1]");
+  if (cfg.mu_r && !(*cfg.mu_r >= 0.0)) throw InputError("repose: --mu-r must be >= 0");
+  const auto t_start = std::chrono::steady_clock::now();
+
+  // Materials: one per seed shape (rolling friction per shape and pair).
+  dem::MaterialTable mt = loadMaterials(cfg.params.empty() ? sourcePath("metering/params/paper.toml") : cfg.params);
+  const char* shape_names[3] = {"horse-tooth", "prism", "spherical"};
+  for (const char* s : shape_names)
+    if (!mt.find(s)) throw InputError("repose: the parameter file must define material '" + std::string(s) + "'");
+  if (!mt.find("plexiglass")) throw InputError("repose: the parameter file must define material 'plexiglass'");
+  if (cfg.stiffness_scale != 1.0) {
+    dem::MaterialTable scaled;
+    for (int i = 0; i < mt.size(); ++i) {
+      dem::Material m = mt.material(i);
+      if (m.name != "plexiglass") m.shear_modulus *= cfg.stiffness_scale;
+      scaled.addMaterial(m);
+    }
+    for (int i = 0; i < mt.size(); ++i)
+      for (int j = i; j < mt.size(); ++j)
+        if (mt.hasPair(i, j)) scaled.setPair(i, j, mt.pair(i, j).params);
+    mt = std::move(scaled);
+  }
+  if (cfg.mu_r) {
+    if (cfg.shape == "mix")
+      for (const char* s : shape_names) setRolling(mt, s, s, *cfg.mu_r);
+    else
+      setRolling(mt, std::string(dem::toString(*dem::parseSeedShape(cfg.shape))),
+                 std::string(dem::toString(*dem::parseSeedShape(cfg.shape))), *cfg.mu_r);
+  }
+  for (const auto& [a, b, mu] : cfg.pair_mu_r) {
+    if (!(mu >= 0.0)) throw InputError("repose: pair rolling friction must be >= 0");
+    setRolling(mt, a, b, mu);
+  }
+
+  dem::Rng rng(cfg.seed);
+  const std::vector<dem::SeedShape> order = shapeSequence(cfg, rng);
+  dem::SimulationConfig sc;
+  sc.threads = cfg.threads;
+  dem::Simulation sim(mt, sc);
+  std::vector<int> templates;
+  std::vector<std::string> shape_of;
+  for (dem::SeedShape s : order) {
+    templates.push_back(sim.addTemplate(dem::buildSeed(s, dem::sampleSizes(s, rng), std::string(dem::toString(s)))));
+    shape_of.emplace_back(dem::toString(s));
+  }
+  const int plexi = mt.index("plexiglass");
+  WallSpec tube;
+  tube.type = WallSpec::Type::Mesh;
+  tube.file = cfg.cylinder.empty() ? sourcePath("meshes/repose/cylinder.stl") : cfg.cylinder;
+  tube.material = plexi;
+  tube.where = "repose cylinder";
+  sim.addWall(std::make_unique<dem::PlaneWall>(Vec3::Zero(), Vec3::UnitZ(), plexi));
+  const int tube_id = sim.addWall(makeMeshWall(tube));
+
+  // Time step from a two-body probe of the lightest seed at the impact speed
+  // of a seed falling from the top of the insertion slab.
+  const double v_impact = cfg.insert_speed + std::sqrt(2.0 * 9.81 * cfg.fill_top);
+  double dt = 0.0;
+  {
+    dem::Simulation probe(mt, sc);
+    size_t lightest = 0;
+    for (size_t k = 0; k < templates.size(); ++k)
+      if (sim.clumpTemplate(templates[k]).volume < sim.clumpTemplate(templates[lightest]).volume) lightest = k;
+    // The largest sphere of any seed bounds R* from above.
+    double rmax = 0.0;
+    for (int t : templates) rmax = std::max(rmax, sim.clumpTemplate(t).maxSphereRadius());
+    const int pt = probe.addTemplate(sim.clumpTemplate(templates[lightest]));
+    const int big = probe.addTemplate(dem::ClumpTemplate::fromSpheres("probe", {{Vec3::Zero(), rmax}}));
+    for (int k = 0; k < 2; ++k) {
+      dem::BodyInit b;
+      b.template_id = k == 0 ? pt : big;
+      b.material = mt.index(shape_of[lightest]);
+      b.position = Vec3(0.1 * k, 0, 0.05);
+      probe.addBody(b);
+    }
+    probe.addWall(std::make_unique<dem::PlaneWall>(Vec3::Zero(), Vec3::UnitZ(), plexi));
+    const auto est = probe.estimateTimeStep(v_impact);
+    dt = cfg.time_step ? *cfg.time_step : est.recommended;
+    if (cfg.time_step && *cfg.time_step > est.critical)
+      throw InputError("repose: time step " + std::to_string(*cfg.time_step) + " s exceeds the stability limit " +
+                       std::to_string(est.critical) + " s");
+    if (!cfg.quiet) spdlog::info("repose: {}", est.describe());
+  }
+  sim.setTimeStep(dt, v_impact);
+
+  dem::InsertionPlan plan;
+  plan.region.shape = dem::InsertionRegion::Shape::Cylinder;
+  plan.region.center = Vec3(0, 0, cfg.fill_bottom);
+  plan.region.radius = cfg.tube_inner_radius - 0.5e-3;
+  plan.region.height = cfg.fill_top - cfg.fill_bottom;
+  plan.templates = templates;
+  plan.material = -1;
+  plan.rate = cfg.rate;
+  plan.velocity = Vec3(0, 0, -cfg.insert_speed);
+  plan.seed = dem::Rng::mix(cfg.seed, 1);
+  // Per-shape materials: insert through one plan per body material would
+  // reorder bodies; instead insert with a per-body material lookup.
+  std::vector<int> materials;
+  for (const auto& s : shape_of) materials.push_back(mt.index(s));
+
+  ReposeResult res;
+  res.seeds = cfg.seeds;
+  res.shapes = shape_of;
+  res.time_step = dt;
+  enum class Phase { Fill, Settle, Lift, Rest, Done } phase = Phase::Fill;
+  size_t next = 0;
+  dem::Rng place_rng(plan.seed);
+  const long sample_every = std::max(1L, std::lround(cfg.sample_interval / dt));
+  const long max_steps = static_cast<long>(std::ceil(cfg.time_limit / dt));
+  auto last_log = std::chrono::steady_clock::now();
+  dem::Motion lift;
+  // Insertion, one body at a time so that each gets its own material.
+  auto insertDue = [&] {
+    const auto due = static_cast<size_t>(std::floor(sim.time() * cfg.rate + 1e-9)) + 1;
+    while (next < templates.size() && next < due) {
+      dem::InsertionPlan one = plan;
+      one.templates = {templates[next]};
+      one.material = materials[next];
+      one.seed = place_rng.next();
+      one.start = 0.0;
+      dem::Inserter ins(one);
+      if (ins.apply(sim) == 0) break;  // region full for now: retry next step
+      ++next;
+    }
+  };
+  for (long k = 0; k < max_steps && phase != Phase::Done; ++k) {
+    if (phase == Phase::Fill && (k % 8) == 0) {
+      insertDue();
+      if (next == templates.size()) {
+        phase = Phase::Settle;
+        res.fill_end = sim.time();
+      }
+    }
+    sim.step();
+    if (k % sample_every != 0) continue;
+    // Time series and phase changes, every sample_interval.
+    const double t = sim.time();
+    const double tube_bottom = lift.displacement(t).z();
+    int inside = 0;
+    double speed = 0.0, top = 0.0;
+    const auto& B = sim.bodies();
+    for (size_t b = 0; b < B.size(); ++b) {
+      speed += B.v[b].norm();
+      if (B.x[b].head<2>().norm() < cfg.tube_inner_radius && B.x[b].z() > tube_bottom) ++inside;
+    }
+    for (size_t s = 0; s < sim.spheres().size(); ++s)
+      top = std::max(top, sim.spheres().x[s].z() + sim.spheres().radius[s]);
+    res.series.time.push_back(t);
+    res.series.kinetic.push_back(sim.kineticEnergy());
+    res.series.potential.push_back(sim.potentialEnergy());
+    res.series.mean_speed.push_back(B.size() ? speed / static_cast<double>(B.size()) : 0.0);
+    res.series.inside.push_back(inside);
+    res.series.inserted.push_back(static_cast<int>(B.size()));
+    const double vrms = rmsSpeed(sim);
+    if (phase == Phase::Settle && (vrms < cfg.rest_speed || t - res.fill_end > cfg.settle_limit)) {
+      lift.velocity = Vec3(0, 0, cfg.lift_speed);
+      lift.translation_start = t;
+      sim.setWallMotion(tube_id, lift);
+      res.lift_start = t;
+      phase = Phase::Lift;
+      if (!cfg.quiet) spdlog::info("repose: fill at rest at t = {:.3f} s (v_rms {:.2e} m/s), lifting at {} m/s", t, vrms, cfg.lift_speed);
+    } else if (phase == Phase::Lift && tube_bottom > top + cfg.clearance) {
+      lift.translation_stop = t;
+      sim.setWallMotion(tube_id, lift);
+      phase = Phase::Rest;
+      if (!cfg.quiet) spdlog::info("repose: tube clear of the pile at t = {:.3f} s, {} seeds still inside", t, inside);
+    } else if (phase == Phase::Rest && vrms < cfg.rest_speed) {
+      res.settled = true;
+      res.settle_time = t;
+      phase = Phase::Done;
+    }
+    if (!cfg.quiet) {
+      const auto now = std::chrono::steady_clock::now();
+      if (std::chrono::duration<double>(now - last_log).count() > 10.0) {
+        last_log = now;
+        spdlog::info("repose: t = {:.3f} s, {} seeds, v_rms {:.2e} m/s, {} inside the tube, {:.0f} steps/s", t,
+                     B.size(), vrms, inside,
+                     static_cast<double>(sim.stepCount()) /
+                         std::chrono::duration<double>(now - t_start).count());
+      }
+    }
+  }
+  res.steps = sim.stepCount();
+  res.spheres = static_cast<int>(sim.spheres().size());
+  if (!res.settled && !cfg.quiet)
+    spdlog::warn("repose: not at rest within the time limit of {} s (reported as not settled)", cfg.time_limit);
+
+  for (size_t b = 0; b < sim.bodies().size(); ++b) res.radial_distance.push_back(sim.bodies().x[b].head<2>().norm());
+  ReposeAngleOptions ao = cfg.angle;
+  ao.axis = Eigen::Vector2d::Zero();
+  ao.floor_z = 0.0;
+  try {
+    res.angle = measureReposeAngle(sim.spheres().x, sim.spheres().radius, ao);
+  } catch (const InputError& e) {
+    res.angle_error = e.what();
+    if (!cfg.quiet) spdlog::warn("repose: angle not measurable: {}", e.what());
+  }
+  res.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+
+  if (!cfg.output.empty()) {
+    std::vector<double> radius;
+    std::vector<int> templ;
+    for (size_t b = 0; b < sim.bodies().size(); ++b) {
+      radius.push_back(sim.clumpTemplate(sim.bodies().templ[b]).equivalentRadius());
+      templ.push_back(sim.bodies().templ[b]);
+    }
+    std::vector<dem::ContactRecord> contacts;
+    sim.collectContacts(contacts);
+    {
+      Hdf5Writer w(cfg.output, radius, templ);
+      w.setAttribute("test", "repose");
+      w.setAttribute("shape", cfg.shape);
+      w.setAttribute("seed", static_cast<long long>(cfg.seed));
+      w.setAttribute("lift_speed_m_s", cfg.lift_speed);
+      w.setAttribute("time_step_s", dt);
+      OutputFrame f;
+      f.time = sim.time();
+      f.position = sim.bodies().x;
+      f.velocity = sim.bodies().v;
+      f.angular_velocity = sim.bodies().omega;
+      f.orientation = sim.bodies().q;
+      f.contacts = contacts;
+      f.kinetic_energy = sim.kineticEnergy();
+      f.potential_energy = sim.potentialEnergy();
+      w.writeFrame(f);
+      w.close();
+    }
+    // Flow behaviour time series (paper Figs. 13-14) in /series.
+    H5::H5File file(cfg.output, H5F_ACC_RDWR);
+    H5::Group g = file.createGroup("/series");
+    auto put = [&](const char* name, const std::vector<double>& v, const char* unit) {
+      hsize_t n = v.size();
+      H5::DataSpace sp(1, &n);
+      H5::DataSet d = g.createDataSet(name, H5::PredType::NATIVE_DOUBLE, sp);
+      if (n) d.write(v.data(), H5::PredType::NATIVE_DOUBLE);
+      H5::StrType st(H5::PredType::C_S1, H5T_VARIABLE);
+      d.createAttribute("units", st, H5::DataSpace(H5S_SCALAR)).write(st, std::string(unit));
+    };
+    auto toD = [](const std::vector<int>& v) { return std::vector<double>(v.begin(), v.end()); };
+    put("time", res.series.time, "s");
+    put("kinetic_energy", res.series.kinetic, "J");
+    put("potential_energy", res.series.potential, "J");
+    put("mean_speed", res.series.mean_speed, "m/s");
+    put("seeds_inside_tube", toD(res.series.inside), "1");
+    put("seeds_generated", toD(res.series.inserted), "1");
+  }
+  return res;
+}
+
+std::string reposeJson(const ReposeConfig& cfg, const ReposeResult& r) {
+  nlohmann::json j;
+  j["shape"] = cfg.shape;
+  j["seed"] = cfg.seed;
+  j["seeds"] = r.seeds;
+  j["spheres"] = r.spheres;
+  j["lift_speed_m_s"] = cfg.lift_speed;
+  if (cfg.mu_r) j["mu_r"] = *cfg.mu_r;
+  j["stiffness_scale"] = cfg.stiffness_scale;
+  j["time_step_s"] = r.time_step;
+  j["steps"] = r.steps;
+  j["wall_time_s"] = r.wall_time;
+  j["settled"] = r.settled;
+  j["settle_time_s"] = r.settle_time;
+  j["lift_start_s"] = r.lift_start;
+  j["fill_end_s"] = r.fill_end;
+  if (r.angle_error.empty()) {
+    j["angle_deg"] = r.angle.angle_deg;
+    j["angle_sd_deg"] = r.angle.angle_sd_deg;
+    std::vector<double> a;
+    for (const auto& s : r.angle.sides) a.push_back(s.angle_deg);
+    j["angles_deg"] = a;
+    j["pile_height_mm"] = r.angle.pile_height * 1e3;
+    j["pile_radius_mm"] = r.angle.base_radius * 1e3;
+    j["png_files"] = r.angle.png_files;
+  } else {
+    j["angle_deg"] = nullptr;
+    j["angle_error"] = r.angle_error;
+  }
+  // Radial distribution per shape (does the spherical fraction rise towards the edge?).
+  nlohmann::json radial;
+  for (const char* s : {"horse-tooth", "prism", "spherical"}) {
+    std::vector<double> d;
+    for (size_t b = 0; b < r.radial_distance.size(); ++b)
+      if (r.shapes[b] == s) d.push_back(r.radial_distance[b] * 1e3);
+    if (d.empty()) continue;
+    std::sort(d.begin(), d.end());
+    radial[s] = {{"count", d.size()},
+                 {"mean_mm", std::accumulate(d.begin(), d.end(), 0.0) / static_cast<double>(d.size())},
+                 {"median_mm", d[d.size() / 2]}};
+  }
+  j["radial_distance"] = radial;
+  return j.dump(2);
+}
+
+}  // namespace seeddem::metering

@@ -1,0 +1,80 @@
+#pragma once
+// The angle-of-repose test by cylinder lifting (the paper's Fig. 7-8):
+// seeds are generated inside a 50 mm plexiglass tube standing on a
+// plexiglass floor, settle, the tube is lifted at a constant speed, the pile
+// comes to rest and its angle is measured from side-view silhouettes
+// (metering/ReposeAngle.hpp). One run is a function of (config, seed).
+#include "metering/ReposeAngle.hpp"
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace seeddem::metering {
+
+struct ReposeConfig {
+  /// horse-tooth | prism | spherical | mix (mix uses `mix_ratio` over the three).
+  std::string shape = "horse-tooth";
+  std::vector<double> mix_ratio{43.0, 12.0, 10.0};
+  int seeds = 1000;
+  std::filesystem::path params;    ///< materials + pairs; empty = metering/params/paper.toml
+  std::filesystem::path cylinder;  ///< tube mesh (mm); empty = meshes/repose/cylinder.stl
+  double tube_inner_radius = 0.025;  ///< [m] for the insertion region and "inside" counts
+  /// Seed-seed rolling friction of the chosen shape (all intra-shape pairs for mix).
+  std::optional<double> mu_r;
+  /// Inter-shape overrides: ("horse-tooth", "prism", 0.0092) etc.
+  std::vector<std::tuple<std::string, std::string, double>> pair_mu_r;
+  std::uint64_t seed = 1;
+  /// Lift speed [m/s]. Provisional default 0.01 m/s: the quasi-static
+  /// speed of the peer-code sphere study in DESIGN.md; see docs/validation.md.
+  double lift_speed = 0.01;
+  double fill_bottom = 0.30;       ///< [m] insertion slab inside the tube (paper: 300 mm above the floor)
+  double fill_top = 0.39;          ///< [m]
+  double rate = 500.0;             ///< [seeds/s] (paper: 500 seeds/s)
+  double insert_speed = 1.0;       ///< [m/s] initial downward speed of generated seeds
+  /// "At rest": root-mean-square seed speed below this [m/s].
+  double rest_speed = 0.002;
+  double settle_limit = 3.0;       ///< [s] longest wait for the fill to come to rest before lifting anyway
+  double clearance = 0.01;         ///< [m] tube stops once its bottom is this far above the highest seed
+  double time_limit = 40.0;        ///< [s] simulated; a run that hits it is reported as not settled
+  /// Multiplies the seeds' shear modulus (reduced-stiffness option; 1 = paper).
+  double stiffness_scale = 1.0;
+  std::optional<double> time_step; ///< [s]; default: the recommended step
+  int threads = 0;
+  double sample_interval = 0.01;   ///< [s] time series sampling
+  ReposeAngleOptions angle;        ///< axis and floor are set by the test
+  std::string output;              ///< HDF5 file: final state + time series; empty = none
+  bool quiet = false;
+};
+
+struct ReposeSeries {
+  std::vector<double> time, kinetic, potential, mean_speed;  ///< s, J, J, m/s
+  std::vector<int> inside, inserted;                         ///< seeds inside the tube, generated so far
+};
+
+struct ReposeResult {
+  ReposeAngleResult angle;
+  bool settled = false;
+  double settle_time = 0.0;   ///< [s] simulated time when the pile came to rest
+  double lift_start = 0.0;    ///< [s]
+  double fill_end = 0.0;      ///< [s] last seed generated
+  long steps = 0;
+  double time_step = 0.0;
+  double wall_time = 0.0;     ///< [s]
+  int seeds = 0;
+  int spheres = 0;
+  std::vector<std::string> shapes;  ///< per seed
+  std::vector<double> radial_distance;  ///< [m] per seed, from the axis at the end
+  ReposeSeries series;
+  std::string angle_error;    ///< non-empty if the angle could not be measured (e.g. collapsed pile)
+};
+
+/// Runs one repose test. Throws dem::InputError for bad configuration.
+ReposeResult runRepose(const ReposeConfig& cfg);
+
+/// Machine-readable summary (issue 4 keys: angle_deg, angle_sd_deg, angles_deg,
+/// pile_height_mm, pile_radius_mm, settled, settle_time_s, seeds, steps, wall_time_s, ...).
+std::string reposeJson(const ReposeConfig& cfg, const ReposeResult& r);
+
+}  // namespace seeddem::metering
