@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <stdexcept>
 #include <vector>
 
 namespace seeddem::metering {
@@ -84,6 +85,11 @@ RunSummary runScenario(const Scenario& s_in, const RunOptions& opt) {
   for (long k = 1; k <= total; ++k) {
     sim.step();
     if (k % every == 0 || k == total) writeFrame();
+    if ((k & 255) == 0 && !std::isfinite(sim.kineticEnergy())) {
+      if (writer) writer->close();  // keep every frame written so far
+      throw std::runtime_error("the simulation became unstable at t = " + std::to_string(sim.time()) +
+                               " s (non-finite kinetic energy); try a smaller time_step");
+    }
     if (!opt.quiet && s.progress_interval > 0.0 && (k & 255) == 0) {
       const auto now = std::chrono::steady_clock::now();
       if (std::chrono::duration<double>(now - last_report).count() >= s.progress_interval) {
