@@ -1,0 +1,49 @@
+// Small-scale repose test (the full-size runs are validation commands in
+// docs/validation.md): the whole procedure runs, is a deterministic
+// function of (config, seed) for any thread count, and ends with the tube
+// empty and the pile at rest.
+#include "metering/ReposeTest.hpp"
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+using namespace seeddem;
+
+namespace {
+
+metering::ReposeConfig smallConfig(int threads) {
+  metering::ReposeConfig c;
+  c.shape = "spherical";
+  c.seeds = 40;
+  c.stiffness_scale = 0.05;  // reduced stiffness: a smoke test, not a validation
+  c.lift_speed = 0.1;
+  c.fill_bottom = 0.10;
+  c.fill_top = 0.20;
+  c.time_limit = 3.0;
+  c.threads = threads;
+  c.quiet = true;
+  c.seed = 7;
+  return c;
+}
+
+}  // namespace
+
+TEST(Repose, SmallRunIsDeterministicAcrossThreadsAndEndsAtRest) {
+  const auto a = metering::runRepose(smallConfig(1));
+  const auto b = metering::runRepose(smallConfig(2));
+  ASSERT_EQ(a.steps, b.steps);
+  EXPECT_TRUE(a.settled);
+  EXPECT_EQ(a.series.inside.back(), 0) << "seeds left in the lifted tube";
+  EXPECT_EQ(a.series.inserted.back(), 40);
+  EXPECT_GT(a.lift_start, a.fill_end);
+  EXPECT_GT(a.settle_time, a.lift_start);
+  // Potential energy drops from the fill to the pile.
+  EXPECT_LT(a.series.potential.back(), a.series.potential[a.series.potential.size() / 4]);
+  EXPECT_EQ(a.radial_distance, b.radial_distance);  // bitwise identical final state
+  EXPECT_EQ(a.angle_error, b.angle_error);
+  EXPECT_EQ(a.angle.angle_deg, b.angle.angle_deg);
+  const auto j = nlohmann::json::parse(metering::reposeJson(smallConfig(1), a));
+  for (const char* k : {"angle_deg", "settled", "settle_time_s", "seeds", "steps", "wall_time_s"})
+    EXPECT_TRUE(j.contains(k)) << k;
+}
