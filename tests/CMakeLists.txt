@@ -10,6 +10,9 @@ foreach(lib dem geometry metering)
     target_compile_definitions(seeddem_${lib}_tests PRIVATE
       SEEDDEM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
       SEEDDEM_SEEDDEM_EXE="$<TARGET_FILE:seeddem>")
-    gtest_discover_tests(seeddem_${lib}_tests DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${lib})
+    # Passive OpenMP waiting: ctest -j runs several test processes at once, and
+    # spinning threads of oversubscribed processes slow each other down badly.
+    gtest_discover_tests(seeddem_${lib}_tests DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+      PROPERTIES LABELS ${lib} ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
   endif()
 endforeach()

@@ -54,9 +54,10 @@ TEST(Inserter, PlacesBodiesInsideTheRegionWithoutOverlapAtTheRate) {
   // Exact sphere-level check: no two spheres of different bodies overlap.
   const auto& S = sim.spheres();
   for (size_t a = 0; a < S.size(); ++a)
-    for (size_t b = a + 1; b < S.size(); ++b)
-      if (S.body[a] != S.body[b])
-        EXPECT_GE((S.x[a] - S.x[b]).norm(), S.radius[a] + S.radius[b] - 1e-12) << a << " " << b;
+    for (size_t b = a + 1; b < S.size(); ++b) {
+      if (S.body[a] == S.body[b]) continue;
+      EXPECT_GE((S.x[a] - S.x[b]).norm(), S.radius[a] + S.radius[b] - 1e-12) << a << " " << b;
+    }
   // Inside the region: every sphere within the cylinder.
   for (size_t a = 0; a < S.size(); ++a) {
     EXPECT_LE(S.x[a].head<2>().norm() + S.radius[a], 0.0245 + 1e-12);
