@@ -125,6 +125,7 @@ box_max = [0.06, 0.06, 0.37]
     out.open(csv);
     out << "case,bodies,spheres,threads,time_step_s,contacts_per_step,steps_per_s,sphere_steps_per_s,contacts_per_s\n";
   }
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // progress visible when redirected
   std::printf("hardware threads: %u\n", std::thread::hardware_concurrency());
   for (const Case& c : cases) {
     const metering::Scenario s = metering::parseScenario(c.toml, c.name);
