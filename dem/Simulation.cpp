@@ -102,6 +102,8 @@ struct Simulation::Impl {
   double build_time = 0.0;
 
   std::vector<Mat3> R;  // body rotation matrices
+  double max_disp2 = std::numeric_limits<double>::infinity();  // max |x - x_at_build|^2 after the last step [m^2]
+  size_t active_contacts = 0;
   int threads = 1;
 };
 
@@ -295,15 +297,25 @@ void Simulation::setBodyVelocity(int b, const Vec3& v, const Vec3& omega) {
 }
 
 void Simulation::updateSpherePositions() {
+  // Also tracks the largest sphere displacement since the last neighbour-list
+  // build (one pass instead of two).
+  Impl& im = *impl_;
+  const bool track = im.x_at_build.size() == spheres_.size();
   const auto nb = static_cast<int64_t>(bodies_.size());
-#pragma omp parallel for schedule(static) num_threads(impl_->threads)
+  double m2 = 0.0;
+#pragma omp parallel for schedule(static) num_threads(im.threads) reduction(max : m2)
   for (int64_t b = 0; b < nb; ++b) {
-    const Mat3& R = impl_->R[static_cast<size_t>(b)];
+    const Mat3& R = im.R[static_cast<size_t>(b)];
     const Vec3& xb = bodies_.x[static_cast<size_t>(b)];
     const int32_t s0 = bodies_.first_sphere[static_cast<size_t>(b)];
     const int32_t s1 = s0 + bodies_.sphere_count[static_cast<size_t>(b)];
-    for (int32_t s = s0; s < s1; ++s) spheres_.x[static_cast<size_t>(s)] = xb + R * spheres_.offset[static_cast<size_t>(s)];
+    for (int32_t s = s0; s < s1; ++s) {
+      const auto ss = static_cast<size_t>(s);
+      spheres_.x[ss] = xb + R * spheres_.offset[ss];
+      if (track) m2 = std::max(m2, (spheres_.x[ss] - im.x_at_build[ss]).squaredNorm());
+    }
   }
+  im.max_disp2 = track ? m2 : std::numeric_limits<double>::infinity();
 }
 
 void Simulation::step() {
@@ -344,11 +356,7 @@ void Simulation::computeForces() {
   if (!im.list_dirty && !im.x_at_build.empty()) {
     const double budget = 0.5 * im.skin - wall_moved;
     const double lim2 = budget > 0.0 ? budget * budget : -1.0;
-    bool moved = lim2 < 0.0;
-#pragma omp parallel for schedule(static) num_threads(nt) reduction(|| : moved)
-    for (int32_t s = 0; s < ns; ++s)
-      if ((spheres_.x[static_cast<size_t>(s)] - im.x_at_build[static_cast<size_t>(s)]).squaredNorm() > lim2) moved = true;
-    im.list_dirty = moved;
+    im.list_dirty = lim2 < 0.0 || im.max_disp2 > lim2 || im.x_at_build.size() != spheres_.size();
   }
   if (im.list_dirty) {
     std::vector<SpherePair> fresh;
@@ -408,7 +416,8 @@ void Simulation::computeForces() {
   const double dt = dt_;
   // --- 2. sphere-sphere contacts, one independent evaluation per pair -------
   const auto np = static_cast<int64_t>(im.pairs.size());
-#pragma omp parallel for schedule(static) num_threads(nt)
+  size_t active = 0;
+#pragma omp parallel for schedule(static) num_threads(nt) reduction(+ : active)
   for (int64_t p = 0; p < np; ++p) {
     const SpherePair sp = im.pairs[static_cast<size_t>(p)];
     ContactSlot& slot = im.pair_slots[static_cast<size_t>(p)];
@@ -448,6 +457,7 @@ void Simulation::computeForces() {
     c.dt = dt;
     const PairConstants& pc = materials_.pairUnchecked(spheres_.material[i], spheres_.material[j]);
     const kernels::ContactResult r = kernels::evaluate(pc, c, hist);
+    ++active;
     slot.active = true;
     slot.overlap = c.overlap;
     slot.normal_force = r.normal_force;
@@ -493,7 +503,7 @@ void Simulation::computeForces() {
     }
   }
   im.wall_slots.assign(nw, ContactSlot{});
-#pragma omp parallel for schedule(static) num_threads(nt)
+#pragma omp parallel for schedule(static) num_threads(nt) reduction(+ : active)
   for (int64_t k = 0; k < static_cast<int64_t>(nw); ++k) {
     const WallContact& wc = im.wall_contacts[static_cast<size_t>(k)];
     const auto i = static_cast<size_t>(wc.sphere);
@@ -520,12 +530,15 @@ void Simulation::computeForces() {
     const PairConstants& pc =
         materials_.pairUnchecked(spheres_.material[i], walls_[static_cast<size_t>(wc.wall)]->material());
     const kernels::ContactResult r = kernels::evaluate(pc, c, im.wall_history[static_cast<size_t>(k)]);
+    ++active;
     slot.active = true;
     slot.overlap = c.overlap;
     slot.normal_force = r.normal_force;
     slot.force = r.normal_force + r.tangential_force;
     slot.torque_i = (cp - spheres_.x[i]).cross(slot.force) + r.roll_torque_i;
   }
+
+  im.active_contacts = active;
 
   // --- 4. per-sphere reduction in CSR (pair) order, then walls --------------
 #pragma omp parallel for schedule(static) num_threads(nt)
@@ -641,12 +654,7 @@ void Simulation::collectContacts(std::vector<ContactRecord>& out) const {
   }
 }
 
-size_t Simulation::activeContactCount() const {
-  size_t n = 0;
-  for (const auto& s : impl_->pair_slots) n += s.active ? 1 : 0;
-  for (const auto& s : impl_->wall_slots) n += s.active ? 1 : 0;
-  return n;
-}
+size_t Simulation::activeContactCount() const { return impl_->active_contacts; }
 
 uint64_t Simulation::stateHash() const {
   uint64_t h = 1469598103934665603ULL;

@@ -263,7 +263,7 @@ dem::Quat randomOrientation(dem::Rng& rng) {
 void parseFill(const Reader& r, const toml::table& t, const std::string& path, Scenario& s, TemplateCache& cache,
                dem::Rng& rng) {
   r.checkKeys(t, path, {"shape", "ratio", "count", "material", "box_min", "box_max", "sizes", "radius", "velocity",
-                        "random_orientation", "spacing"});
+                        "velocity_spread", "random_orientation", "spacing"});
   const int material = r.material(t, path, s.materials);
   const auto count = static_cast<long>(r.number(t, path, "count", std::nullopt,
                                                 [](double v) { return v >= 1 && v == std::floor(v) && v < 1e8; },
@@ -272,6 +272,9 @@ void parseFill(const Reader& r, const toml::table& t, const std::string& path, S
   const Vec3 hi = r.vec3(t, path, "box_max", std::nullopt);
   if ((hi - lo).minCoeff() <= 0.0) r.fail(t.get("box_max"), path + ".box_max", "expected box_max > box_min in x, y and z");
   const Vec3 vel = r.vec3(t, path, "velocity", Vec3::Zero());
+  // Random horizontal velocity, uniform in [-spread, spread] per component:
+  // breaks the lattice symmetry (equal spheres would otherwise stack in columns).
+  const double spread = r.number(t, path, "velocity_spread", 0.0, nonnegative, "a speed >= 0 [m/s]");
   const bool random_q = r.boolean(t, path, "random_orientation", true);
   // Shapes: a name, or a list of names with a ratio (e.g. the paper's 43:12:10 mix).
   std::vector<std::string> shapes;
@@ -338,6 +341,7 @@ void parseFill(const Reader& r, const toml::table& t, const std::string& path, S
     b.position = origin + a * Vec3(static_cast<double>(ix), static_cast<double>(iy), static_cast<double>(iz));
     b.orientation = random_q ? randomOrientation(rng) : dem::Quat::Identity();
     b.velocity = vel;
+    if (spread > 0.0) b.velocity += Vec3(spread * (2.0 * rng.uniform() - 1.0), spread * (2.0 * rng.uniform() - 1.0), 0.0);
     s.bodies.push_back(b);
   }
 }

@@ -80,12 +80,13 @@ Timing timeSteps(dem::Simulation& sim, long steps) {
 
 int main(int argc, char** argv) {
   bool quick = false;
-  std::string csv;
+  std::string csv, only;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--quick")) quick = true;
     else if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv = argv[++i];
+    else if (!std::strcmp(argv[i], "--only") && i + 1 < argc) only = argv[++i];
     else {
-      std::fprintf(stderr, "usage: seeddem_bench [--quick] [--csv FILE]\n");
+      std::fprintf(stderr, "usage: seeddem_bench [--quick] [--csv FILE] [--only CASE]\n");
       return 2;
     }
   }
@@ -105,6 +106,7 @@ material = "seed"
 box_min = [-0.05, -0.05, 0.0]
 box_max = [0.05, 0.05, 0.16]
 spacing = 0.0052
+velocity_spread = 0.3
 )",
                     hw_sph),
        quick ? 0.02 : 0.15},
@@ -118,7 +120,7 @@ box_min = [-0.06, -0.06, 0.0]
 box_max = [0.06, 0.06, 0.37]
 )",
                     hw_ht),
-       quick ? 0.02 : 0.4},
+       quick ? 0.05 : 0.4},
   };
   std::ofstream out;
   if (!csv.empty()) {
@@ -128,6 +130,7 @@ box_max = [0.06, 0.06, 0.37]
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // progress visible when redirected
   std::printf("hardware threads: %u\n", std::thread::hardware_concurrency());
   for (const Case& c : cases) {
+    if (!only.empty() && only != c.name) continue;
     const metering::Scenario s = metering::parseScenario(c.toml, c.name);
     dem::Simulation sim = metering::buildSimulation(s);
     sim.setThreads(2);
@@ -140,7 +143,9 @@ box_max = [0.06, 0.06, 0.37]
                 sim.kineticEnergy());
     for (int threads : {1, 2}) {
       sim.setThreads(threads);
+      const long rebuilds0 = sim.neighborRebuilds();
       const Timing t = timeSteps(sim, quick ? 200 : 2000);
+      std::printf("  (%ld neighbour-list rebuilds in the timed steps)\n", sim.neighborRebuilds() - rebuilds0);
       std::printf("  %d thread(s): %8.0f steps/s  %.3e sphere-steps/s  %.3e contacts/s  (%.0f contacts/step)\n", threads,
                   t.steps_per_s, t.sphere_steps_per_s, t.contacts_per_s, t.contacts_per_step);
       if (out)
