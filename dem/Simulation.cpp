@@ -8,7 +8,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
-#include <set>
+#include <map>
 #include <sstream>
 
 namespace seeddem::dem {
@@ -191,11 +191,11 @@ void Simulation::setWallMotion(int i, const Motion& m) {
 }
 
 void Simulation::validate() const {
-  std::set<int> body_mats;
-  for (int32_t m : bodies_.material) body_mats.insert(m);
-  for (int a : body_mats) {
-    for (int b : body_mats)
-      if (a <= b) materials_.requirePair(a, b);
+  std::map<int, int> body_mats;  // material -> number of bodies
+  for (int32_t m : bodies_.material) ++body_mats[m];
+  for (const auto& [a, na] : body_mats) {
+    for (const auto& [b, nb] : body_mats)
+      if (a < b || (a == b && na > 1)) materials_.requirePair(a, b);
     for (const auto& w : walls_) materials_.requirePair(a, w->material());
   }
 }

@@ -510,11 +510,11 @@ Scenario parseScenario(const std::string& text, const std::string& name, const s
   if (s.bodies.empty()) r.fail(&root, "bodies", "the scenario has no bodies (add [[bodies]] or [[fill]])");
 
   // Every pair that can meet must be defined: report the first missing one with its location.
-  std::set<int> used;
-  for (const auto& b : s.bodies) used.insert(b.material);
-  for (int a : used) {
-    for (int b : used)
-      if (a <= b && !s.materials.hasPair(a, b))
+  std::map<int, int> used;  // material -> number of bodies
+  for (const auto& b : s.bodies) ++used[b.material];
+  for (const auto& [a, na] : used) {
+    for (const auto& [b, nb] : used)
+      if (a <= b && (a != b || na > 1) && !s.materials.hasPair(a, b))
         r.fail(&root, "pairs", "no [[pairs]] entry for materials [\"" + s.materials.material(a).name + "\", \"" +
                                    s.materials.material(b).name + "\"], which touch in this scenario");
     for (const auto& w : s.walls)

@@ -5,9 +5,13 @@
 // paper's seed stiffness (G = 1.37e8 Pa, rho = 1197 kg/m^3, nu = 0.4) against
 // plexiglass walls. Each case is filled on a lattice, settled, and then timed
 // for 1 and 2 threads on the same settled state.
+#include "geometry/MeshGenerators.hpp"
 #include "metering/Scenario.hpp"
 
+#include <filesystem>
+
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -19,7 +23,8 @@ using namespace seeddem;
 
 namespace {
 
-std::string pileScenario(const std::string& fill, double half_width) {
+/// `walls`: "box" = floor + four planes at +-half_width, "tube:FILE" = floor + that mesh.
+std::string pileScenario(const std::string& fill, double half_width, const std::string& walls = "box") {
   std::ostringstream s;
   s << R"([simulation]
 duration = 1.0
@@ -44,6 +49,11 @@ static_friction = 0.459
 rolling_friction = 0.0931
 )" << fill;
   const double h = half_width;
+  if (walls.rfind("tube:", 0) == 0) {
+    s << "[[walls]]\ntype = \"plane\"\nmaterial = \"plexiglass\"\npoint = [0.0, 0.0, 0.0]\nnormal = [0.0, 0.0, 1.0]\n";
+    s << "[[walls]]\ntype = \"mesh\"\nmaterial = \"plexiglass\"\nfile = \"" << walls.substr(5) << "\"\n";
+    return s.str();
+  }
   auto wall = [&](const char* p, const char* n) {
     s << "[[walls]]\ntype = \"plane\"\nmaterial = \"plexiglass\"\npoint = " << p << "\nnormal = " << n << "\n";
   };
@@ -96,6 +106,23 @@ int main(int argc, char** argv) {
     double settle;  // [s] simulated before timing
   };
   const double hw_sph = 0.05, hw_ht = 0.06;
+  // Mesh-contact cost (issue #3): 10 000 spheres of 4 mm in a 50 mm tube mesh
+  // (800 mm tall, 96 facets around) against the same spheres in a square box of
+  // analytic planes with the same cross-section (side sqrt(pi) 25 mm).
+  const auto tube_dir = std::filesystem::temp_directory_path() / "seeddem_bench_tube";
+  geometry::ReposeMeshParams tube;
+  tube.height = 0.8;
+  geometry::writeReposeMeshes(tube_dir, tube);
+  const std::string tube_fill = R"([[fill]]
+shape = "sphere"
+radius = 0.002
+count = 10000
+material = "seed"
+box_min = [-0.017, -0.017, 0.002]
+box_max = [0.017, 0.017, 0.75]
+spacing = 0.00408
+velocity_spread = 0.2
+)";
   const Case cases[] = {
       {"spheres_10k_d5mm",
        pileScenario(R"([[fill]]
@@ -121,6 +148,9 @@ box_max = [0.06, 0.06, 0.37]
 )",
                     hw_ht),
        quick ? 0.05 : 0.4},
+      {"tube_mesh_10k_d4mm", pileScenario(tube_fill, 0.0, "tube:" + (tube_dir / "cylinder.stl").string()),
+       quick ? 0.02 : 0.35},
+      {"square_planes_10k_d4mm", pileScenario(tube_fill, 0.5 * std::sqrt(M_PI) * 0.025), quick ? 0.02 : 0.35},
   };
   std::ofstream out;
   if (!csv.empty()) {

@@ -5,6 +5,7 @@
 // Exit status: 0 success, 2 bad input (message on stderr), 1 internal error.
 #include "dem/Random.hpp"
 #include "dem/SeedShapes.hpp"
+#include "geometry/MeshGenerators.hpp"
 #include "metering/ReposeTest.hpp"
 #include "metering/Runner.hpp"
 #include "metering/Scenario.hpp"
@@ -66,6 +67,31 @@ int main(int argc, char** argv) {
   repose->add_option("-o,--output", rc.output, "HDF5 file: final state and time series");
   repose->add_flag("-q,--quiet", rc.quiet, "no progress output");
 
+  // seeddem mesh repose|seed-meter --dir DIR [parameters in mm / deg / rpm]
+  auto* mesh = app.add_subcommand("mesh", "write the parametric device meshes (STL, mm; docs/geometry.md)");
+  mesh->require_subcommand(1);
+  auto* mesh_repose = mesh->add_subcommand("repose", "repose cylinder and floor plate");
+  auto* mesh_meter = mesh->add_subcommand("seed-meter", "seed plate, seed box, cover and device.toml");
+  std::string mesh_dir;
+  geometry::ReposeMeshParams rp;
+  double rp_id = rp.inner_diameter * 1e3, rp_wall = rp.wall_thickness * 1e3, rp_h = rp.height * 1e3;
+  mesh_repose->add_option("--dir", mesh_dir, "output folder")->required();
+  mesh_repose->add_option("--inner-diameter", rp_id, "cylinder inner diameter [mm]")->capture_default_str();
+  mesh_repose->add_option("--wall-thickness", rp_wall, "cylinder wall [mm]")->capture_default_str();
+  mesh_repose->add_option("--height", rp_h, "cylinder height [mm]")->capture_default_str();
+  mesh_repose->add_option("--segments", rp.segments, "facets around")->capture_default_str();
+  geometry::SeedMeterParams mp;
+  double mp_d = mp.plate_diameter * 1e3, mp_t = mp.plate_thickness * 1e3, mp_hd = mp.hole_diameter * 1e3,
+         mp_hr = mp.hole_circle_radius * 1e3, mp_floor = mp.floor_angle_deg;
+  mesh_meter->add_option("--dir", mesh_dir, "output folder")->required();
+  mesh_meter->add_option("--plate-diameter", mp_d, "seed plate diameter [mm]")->capture_default_str();
+  mesh_meter->add_option("--plate-thickness", mp_t, "seed plate thickness [mm]")->capture_default_str();
+  mesh_meter->add_option("--holes", mp.hole_count, "suction holes")->capture_default_str();
+  mesh_meter->add_option("--hole-diameter", mp_hd, "suction hole diameter [mm]")->capture_default_str();
+  mesh_meter->add_option("--hole-circle-radius", mp_hr, "radius of the hole circle [mm]")->capture_default_str();
+  mesh_meter->add_option("--floor-angle", mp_floor, "seed box floor inclination [deg]")->capture_default_str();
+  mesh_meter->add_option("--rpm", mp.plate_speed_rpm, "plate speed written to device.toml")->capture_default_str();
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (*run) {
@@ -115,6 +141,22 @@ int main(int argc, char** argv) {
                     r.steps, r.wall_time);
       else
         std::printf("no angle: %s\n", r.angle_error.c_str());
+    } else if (*mesh) {
+      if (*mesh_repose) {
+        rp.inner_diameter = rp_id * 1e-3;
+        rp.wall_thickness = rp_wall * 1e-3;
+        rp.height = rp_h * 1e-3;
+        geometry::writeReposeMeshes(mesh_dir, rp);
+        std::printf("wrote %s/cylinder.stl and %s/floor.stl\n", mesh_dir.c_str(), mesh_dir.c_str());
+      } else {
+        mp.plate_diameter = mp_d * 1e-3;
+        mp.plate_thickness = mp_t * 1e-3;
+        mp.hole_diameter = mp_hd * 1e-3;
+        mp.hole_circle_radius = mp_hr * 1e-3;
+        mp.floor_angle_deg = mp_floor;
+        geometry::writeSeedMeter(mesh_dir, mp);
+        std::printf("wrote %s/{plate,seed_box,cover}.stl and %s/device.toml\n", mesh_dir.c_str(), mesh_dir.c_str());
+      }
     } else if (*ts) {
       const metering::Scenario s = metering::loadScenario(ts_file);
       const dem::Simulation sim = metering::buildSimulation(s);

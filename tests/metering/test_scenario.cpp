@@ -202,3 +202,53 @@ TEST(Scenario, FillPlacesNonOverlappingSeedsDeterministically) {
   a.collectContacts(c);
   for (const auto& k : c) EXPECT_LT(k.body_b, 0) << "bodies " << k.body_a << " and " << k.body_b << " overlap";
 }
+
+TEST(Scenario, MeshWallsLoadFromScenarioFilesAndActLikeThePlane) {
+  // A seed-sized sphere settling on the committed floor plate mesh (top face
+  // at z = 0) and on an analytic plane: same resting height.
+  auto scenario = [](const std::string& wall) {
+    return std::string(R"([simulation]
+duration = 0.05
+gravity = [0.0, 0.0, -9.81]
+threads = 1
+[materials.seed]
+density = 1197.0
+shear_modulus = 1.37e8
+poisson_ratio = 0.4
+[materials.plexiglass]
+density = 2700.0
+shear_modulus = 2.5e10
+poisson_ratio = 0.4
+[[pairs]]
+materials = ["seed", "plexiglass"]
+restitution = 0.3
+static_friction = 0.5
+[[bodies]]
+shape = "sphere"
+radius = 0.004
+material = "seed"
+position = [0.01, 0.02, 0.0045]
+)") + wall;
+  };
+  const std::string mesh = "[[walls]]\ntype = \"mesh\"\nfile = \"" + std::string(SEEDDEM_SOURCE_DIR) +
+                           "/meshes/repose/floor.stl\"\nmaterial = \"plexiglass\"\n";
+  const std::string plane = "[[walls]]\ntype = \"plane\"\npoint = [0.0, 0.0, 0.0]\nnormal = [0.0, 0.0, 1.0]\nmaterial = \"plexiglass\"\n";
+  auto zEnd = [](const std::string& text) {
+    auto sim = metering::buildSimulation(metering::parseScenario(text, "mesh.toml"));
+    while (sim.time() < 0.05) sim.step();
+    return sim.bodies().x[0].z();
+  };
+  const double zm = zEnd(scenario(mesh)), zp = zEnd(scenario(plane));
+  EXPECT_LT(zm, 0.004);  // resting with some overlap
+  EXPECT_NEAR(zm, zp, 1e-9);
+  // A missing mesh file names the file and the scenario line.
+  const std::string bad = replaced(scenario(mesh), "floor.stl", "no_such.stl");
+  try {
+    (void)metering::buildSimulation(metering::parseScenario(bad, "mesh.toml"));
+    FAIL() << "expected InputError";
+  } catch (const dem::InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("no_such.stl"), std::string::npos) << m;
+    EXPECT_NE(m.find("mesh.toml:"), std::string::npos) << m;
+  }
+}
