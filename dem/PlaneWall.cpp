@@ -17,7 +17,6 @@ PlaneWall::PlaneWall(const Vec3& point, const Vec3& normal, int material, Motion
 
 void PlaneWall::setTime(double t) {
   time_ = t;
-  if (motion_.isStatic()) return;
   const RigidPose pose = motion_.poseAt(t);
   point_ = pose.apply(point0_);
   normal_ = pose.R * normal0_;

@@ -74,6 +74,18 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   if (!(cfg.stiffness_scale > 0.0 && cfg.stiffness_scale <= 1.0))
     throw InputError("repose: stiffness scale must lie in (0, 1]");
   if (cfg.mu_r && !(*cfg.mu_r >= 0.0)) throw InputError("repose: --mu-r must be >= 0");
+  auto positiveFinite = [](double v, const char* what) {
+    if (!(v > 0.0) || !std::isfinite(v)) throw InputError(std::string("repose: ") + what + " must be a finite number > 0");
+  };
+  positiveFinite(cfg.time_limit, "--time-limit [s]");
+  positiveFinite(cfg.rate, "--rate [1/s]");
+  positiveFinite(cfg.rest_speed, "the rest speed [m/s]");
+  positiveFinite(cfg.clearance, "the tube clearance [m]");
+  positiveFinite(cfg.sample_interval, "the sample interval [s]");
+  positiveFinite(cfg.tube_inner_radius, "the tube inner radius [m]");
+  if (!(cfg.insert_speed >= 0.0) || !std::isfinite(cfg.insert_speed)) throw InputError("repose: insert speed must be >= 0");
+  if (!(cfg.fill_top > cfg.fill_bottom && cfg.fill_bottom >= 0.0)) throw InputError("repose: need 0 <= fill_bottom < fill_top");
+  if (cfg.time_step) positiveFinite(*cfg.time_step, "--time-step [s]");
   const auto t_start = std::chrono::steady_clock::now();
 
   // Materials: one per seed shape (rolling friction per shape and pair).
@@ -133,8 +145,11 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   {
     dem::Simulation probe(mt, sc);
     size_t lightest = 0;
+    auto mass = [&](size_t k) {
+      return sim.clumpTemplate(templates[k]).volume * mt.material(mt.index(shape_of[k])).density;
+    };
     for (size_t k = 0; k < templates.size(); ++k)
-      if (sim.clumpTemplate(templates[k]).volume < sim.clumpTemplate(templates[lightest]).volume) lightest = k;
+      if (mass(k) < mass(lightest)) lightest = k;
     // The largest sphere of any seed bounds R* from above.
     double rmax = 0.0;
     for (int t : templates) rmax = std::max(rmax, sim.clumpTemplate(t).maxSphereRadius());
@@ -153,6 +168,8 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
     if (cfg.time_step && *cfg.time_step > est.critical)
       throw InputError("repose: time step " + std::to_string(*cfg.time_step) + " s exceeds the stability limit " +
                        std::to_string(est.critical) + " s");
+    if (cfg.time_step && *cfg.time_step > est.recommended && !cfg.quiet)
+      spdlog::warn("repose: time step {} s is above the recommended {} s", *cfg.time_step, est.recommended);
     if (!cfg.quiet) spdlog::info("repose: {}", est.describe());
   }
   sim.setTimeStep(dt, v_impact);
@@ -211,14 +228,18 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
     const double t = sim.time();
     const double tube_bottom = lift.displacement(t).z();
     int inside = 0;
-    double speed = 0.0, top = 0.0;
+    double speed = 0.0, top = 0.0;  // top: highest point of the seeds outside the tube [m]
     const auto& B = sim.bodies();
+    const auto& S = sim.spheres();
     for (size_t b = 0; b < B.size(); ++b) {
       speed += B.v[b].norm();
-      if (B.x[b].head<2>().norm() < cfg.tube_inner_radius && B.x[b].z() > tube_bottom) ++inside;
+      if (B.x[b].head<2>().norm() < cfg.tube_inner_radius && B.x[b].z() > tube_bottom) {
+        ++inside;  // still in the (rising) tube, possibly jammed: not part of the pile
+        continue;
+      }
+      for (int32_t k = B.first_sphere[b]; k < B.first_sphere[b] + B.sphere_count[b]; ++k)
+        top = std::max(top, S.x[static_cast<size_t>(k)].z() + S.radius[static_cast<size_t>(k)]);
     }
-    for (size_t s = 0; s < sim.spheres().size(); ++s)
-      top = std::max(top, sim.spheres().x[s].z() + sim.spheres().radius[s]);
     res.series.time.push_back(t);
     res.series.kinetic.push_back(sim.kineticEnergy());
     res.series.potential.push_back(sim.potentialEnergy());

@@ -1,5 +1,6 @@
 #include "metering/Scenario.hpp"
 
+#include "dem/NeighborList.hpp"
 #include "dem/PlaneWall.hpp"
 #include "dem/Random.hpp"
 #include "dem/SeedShapes.hpp"
@@ -325,8 +326,10 @@ void parseFill(const Reader& r, const toml::table& t, const std::string& path, S
                             "a lattice spacing >= 2 x the largest bounding radius [m]");
   long nx = static_cast<long>(std::floor((hi.x() - lo.x()) / a)), ny = static_cast<long>(std::floor((hi.y() - lo.y()) / a)),
        nz = static_cast<long>(std::floor((hi.z() - lo.z()) / a));
-  const long capacity = std::max(0L, nx) * std::max(0L, ny) * std::max(0L, nz);
-  if (capacity < count) {
+  // In double: a huge box with a small spacing must not overflow the product.
+  const double capacity = static_cast<double>(std::max(0L, nx)) * static_cast<double>(std::max(0L, ny)) *
+                          static_cast<double>(std::max(0L, nz));
+  if (capacity < static_cast<double>(count)) {
     std::ostringstream m;
     m << "box holds only " << capacity << " bodies on a lattice of spacing " << a * 1e3 << " mm (" << nx << " x " << ny
       << " x " << nz << "), " << count << " requested; enlarge the box";
@@ -578,12 +581,31 @@ dem::Simulation buildSimulation(const Scenario& s, std::string* warning) {
     if (w.type == WallSpec::Type::Plane) sim.addWall(std::make_unique<dem::PlaneWall>(w.point, w.normal, w.material, w.motion));
     else sim.addWall(makeMeshWall(w));
   }
+  // Bodies must not overlap at the start (huge first-step forces otherwise).
+  {
+    std::vector<dem::SpherePair> pairs;
+    const auto& S = sim.spheres();
+    dem::findPairsCellGrid({S.x, S.radius, S.body, 0.0}, pairs);
+    for (const auto& p : pairs) {
+      const auto i = static_cast<size_t>(p.i), j = static_cast<size_t>(p.j);
+      const double overlap = S.radius[i] + S.radius[j] - (S.x[i] - S.x[j]).norm();
+      if (overlap > 1e-9 * (S.radius[i] + S.radius[j])) {
+        std::ostringstream m;
+        m << s.source.string() << ": bodies " << S.body[i] << " and " << S.body[j]
+          << " (in file order, [[bodies]] first, then [[fill]]) overlap by " << overlap * 1e3
+          << " mm at the start; move them apart";
+        throw InputError(m.str());
+      }
+    }
+  }
   if (s.time_step) {
     std::string warn = sim.setTimeStep(*s.time_step, s.max_impact_speed);
     if (warning) *warning = warn;
   } else {
+    // No finite estimate (one body, no walls: no contact can form): the
+    // solver's own fallback step applies.
     const auto e = sim.estimateTimeStep(s.max_impact_speed);
-    sim.setTimeStep(e.recommended, s.max_impact_speed);
+    if (std::isfinite(e.recommended)) sim.setTimeStep(e.recommended, s.max_impact_speed);
   }
   return sim;
 }

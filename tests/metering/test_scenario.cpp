@@ -252,3 +252,20 @@ position = [0.01, 0.02, 0.0045]
     EXPECT_NE(m.find("mesh.toml:"), std::string::npos) << m;
   }
 }
+
+TEST(Scenario, OverlappingStartIsRefusedAndSingleFreeBodyRuns) {
+  const std::string overlapping = replaced(kBase, "position = [0.0101, 0.0, 0.0]", "position = [0.0095, 0.0, 0.0]");
+  try {
+    (void)metering::buildSimulation(metering::parseScenario(overlapping, "ov.toml"));
+    FAIL() << "expected InputError";
+  } catch (const dem::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bodies 0 and 1"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("overlap by 0.4 mm"), std::string::npos) << e.what();
+  }
+  // One body, no walls, no time_step: no contact can form, the run must not be refused.
+  std::string single = replaced(kBase, "time_step = 1e-8\n", "");
+  single = single.substr(0, single.rfind("[[bodies]]"));
+  auto sim = metering::buildSimulation(metering::parseScenario(single, "single.toml"));
+  sim.step();
+  EXPECT_GT(sim.time(), 0.0);
+}
