@@ -160,3 +160,51 @@ TEST(MeshPhysics, SphereBouncingInAClosedMeshBoxFollowsSixPlanes) {
   EXPECT_LT((mesh.w - ref.w).norm(), 1e-4);
   EXPECT_GT(ref.x.norm(), 0.0);
 }
+
+// A sphere set down at rest on a horizontal mesh moving at u: friction drags
+// it until it rolls without slip on the moving surface. Angular momentum about
+// the contact line is conserved (friction acts through it), so the closed
+// form is v = (2/7) u for a solid sphere, and the contact point then moves
+// with the wall.
+TEST(MeshPhysics, SphereOnAMovingMeshEndsRollingWithTheSurface) {
+  const double r = 0.004, u = 0.1;
+  dem::Motion m;
+  m.velocity = Vec3(u, 0, 0);
+  auto belt = std::make_unique<sg::MeshWall>(sg::makeBox(Vec3(-0.3, -0.05, -0.01), Vec3(0.3, 0.05, 0.0)), 1, m);
+  // Static overlap of the sphere's weight on the plexiglass (Hertz).
+  const auto mt = seedAndPlexiglass(0.5);
+  const double mass = 1197.0 * 4.0 / 3.0 * M_PI * r * r * r;
+  const double d0 = std::pow(mass * 9.81 / (4.0 / 3.0 * mt.pair(0, 1).E_star * std::sqrt(r)), 2.0 / 3.0);
+  const auto res = simulate(one(std::move(belt)), r, Vec3(0, 0, r - d0), Vec3::Zero(), Vec3::Zero(), 0.05, 0.5);
+  EXPECT_NEAR(res.v.x(), 2.0 / 7.0 * u, 0.01 * 2.0 / 7.0 * u);
+  // Contact point (bottom of the sphere) velocity v + w x (-r z) equals the wall's.
+  const Vec3 vc = res.v + res.w.cross(Vec3(0, 0, -r));
+  EXPECT_NEAR(vc.x(), u, 0.01 * u);
+  EXPECT_EQ(res.contacts, 1);
+}
+
+// A flat three-sphere clump (it cannot roll) on a turning horizontal plate:
+// once slip stops it is carried round with the plate's surface speed w x r.
+TEST(MeshPhysics, ClumpOnATurningPlateGainsThePlateSurfaceSpeed) {
+  dem::SimulationConfig cfg;
+  cfg.threads = 1;
+  dem::Simulation sim(seedAndPlexiglass(0.5), cfg);
+  const double r = 0.002, rho0 = 0.03, omega = 2.0;
+  const int t = sim.addTemplate(dem::ClumpTemplate::fromSpheres(
+      "flat", {{Vec3(0.003, 0, 0), r}, {Vec3(-0.0015, 0.0026, 0), r}, {Vec3(-0.0015, -0.0026, 0), r}}));
+  dem::BodyInit b;
+  b.template_id = t;
+  b.material = 0;
+  b.position = Vec3(rho0, 0, r - 1e-6);
+  sim.addBody(b);
+  dem::Motion m;
+  m.axis = Vec3::UnitZ();
+  m.angular_speed = omega;
+  sim.addWall(std::make_unique<sg::MeshWall>(sg::makeBox(Vec3(-0.1, -0.1, -0.01), Vec3(0.1, 0.1, 0.0)), 1, m));
+  sim.setTimeStep(sim.estimateTimeStep(1.0).recommended, 1.0);
+  while (sim.time() < 0.15) sim.step();
+  const Vec3 x = sim.bodies().x[0], v = sim.bodies().v[0];
+  const Vec3 surface = Vec3(0, 0, omega).cross(Vec3(x.x(), x.y(), 0));
+  EXPECT_NEAR((v - surface).norm(), 0.0, 0.01 * surface.norm()) << "v " << v.transpose() << " surface " << surface.transpose();
+  EXPECT_NEAR(sim.bodies().omega[0].z(), omega, 0.01 * omega);
+}
