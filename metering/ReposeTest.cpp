@@ -254,7 +254,9 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
       res.lift_start = t;
       phase = Phase::Lift;
       if (!cfg.quiet) spdlog::info("repose: fill at rest at t = {:.3f} s (v_rms {:.2e} m/s), lifting at {} m/s", t, vrms, cfg.lift_speed);
-    } else if (phase == Phase::Lift && tube_bottom > top + cfg.clearance) {
+    } else if (phase == Phase::Lift && inside == 0 && tube_bottom > top + cfg.clearance) {
+      // All seeds out of the tube and the tube clear of the pile. (Seeds jammed
+      // in the tube keep it lifting until the time limit: reported as not settled.)
       lift.translation_stop = t;
       sim.setWallMotion(tube_id, lift);
       phase = Phase::Rest;

@@ -36,7 +36,7 @@ struct ReposeConfig {
   /// "At rest": root-mean-square seed speed below this [m/s].
   double rest_speed = 0.002;
   double settle_limit = 3.0;       ///< [s] longest wait for the fill to come to rest before lifting anyway
-  double clearance = 0.01;         ///< [m] tube stops once its bottom is this far above the highest seed
+  double clearance = 0.01;         ///< [m] tube stops once no seed is inside and its bottom is this far above the pile
   double time_limit = 40.0;        ///< [s] simulated; a run that hits it is reported as not settled
   /// Multiplies the seeds' shear modulus (reduced-stiffness option; 1 = paper).
   double stiffness_scale = 1.0;
