@@ -4,7 +4,7 @@
 #include "dem/PlaneWall.hpp"
 #include "dem/Random.hpp"
 #include "dem/SeedShapes.hpp"
-#include "metering/Hdf5Writer.hpp"
+#include "metering/SimulationOutput.hpp"
 #include "metering/Scenario.hpp"
 #include "metering/WallFactory.hpp"
 
@@ -39,17 +39,8 @@ std::vector<dem::SeedShape> shapeSequence(const ReposeConfig& cfg, dem::Rng& rng
   const double total = cfg.mix_ratio[0] + cfg.mix_ratio[1] + cfg.mix_ratio[2];
   if (!(total > 0.0) || *std::min_element(cfg.mix_ratio.begin(), cfg.mix_ratio.end()) < 0.0)
     throw InputError("repose: mix ratio weights must be >= 0 with a positive sum");
-  long counts[3], assigned = 0;
-  std::vector<std::pair<double, int>> rem;
-  for (int k = 0; k < 3; ++k) {
-    const double exact = cfg.seeds * cfg.mix_ratio[static_cast<size_t>(k)] / total;
-    counts[k] = static_cast<long>(std::floor(exact));
-    assigned += counts[k];
-    rem.push_back({exact - static_cast<double>(counts[k]), k});
-  }
-  std::stable_sort(rem.begin(), rem.end(), [](auto a, auto b) { return a.first > b.first; });
-  for (size_t k = 0; assigned < cfg.seeds; ++k, ++assigned) ++counts[rem[k % 3].second];
-  for (int k = 0; k < 3; ++k) out.insert(out.end(), static_cast<size_t>(counts[k]), kinds[k]);
+  const std::vector<long> counts = apportion(cfg.seeds, cfg.mix_ratio);
+  for (size_t k = 0; k < 3; ++k) out.insert(out.end(), static_cast<size_t>(counts[k]), kinds[k]);
   for (size_t k = out.size(); k > 1; --k) std::swap(out[k - 1], out[static_cast<size_t>(rng.uniformInt(k))]);
   return out;
 }
@@ -295,32 +286,16 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   res.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
 
   if (!cfg.output.empty()) {
-    std::vector<double> radius;
-    std::vector<int> templ;
-    for (size_t b = 0; b < sim.bodies().size(); ++b) {
-      radius.push_back(sim.clumpTemplate(sim.bodies().templ[b]).equivalentRadius());
-      templ.push_back(sim.bodies().templ[b]);
-    }
-    std::vector<dem::ContactRecord> contacts;
-    sim.collectContacts(contacts);
     {
-      Hdf5Writer w(cfg.output, radius, templ);
-      w.setAttribute("test", "repose");
-      w.setAttribute("shape", cfg.shape);
-      w.setAttribute("seed", static_cast<long long>(cfg.seed));
-      w.setAttribute("lift_speed_m_s", cfg.lift_speed);
-      w.setAttribute("time_step_s", dt);
-      OutputFrame f;
-      f.time = sim.time();
-      f.position = sim.bodies().x;
-      f.velocity = sim.bodies().v;
-      f.angular_velocity = sim.bodies().omega;
-      f.orientation = sim.bodies().q;
-      f.contacts = contacts;
-      f.kinetic_energy = sim.kineticEnergy();
-      f.potential_energy = sim.potentialEnergy();
-      w.writeFrame(f);
-      w.close();
+      std::vector<dem::ContactRecord> contacts;
+      auto w = openTrajectory(cfg.output, sim);
+      w->setAttribute("test", "repose");
+      w->setAttribute("shape", cfg.shape);
+      w->setAttribute("seed", static_cast<long long>(cfg.seed));
+      w->setAttribute("lift_speed_m_s", cfg.lift_speed);
+      w->setAttribute("time_step_s", dt);
+      writeState(*w, sim, true, contacts);
+      w->close();
     }
     // Flow behaviour time series (paper Figs. 13-14) in /series.
     H5::H5File file(cfg.output, H5F_ACC_RDWR);

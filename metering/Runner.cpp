@@ -1,6 +1,6 @@
 #include "metering/Runner.hpp"
 
-#include "metering/Hdf5Writer.hpp"
+#include "metering/SimulationOutput.hpp"
 
 #include <omp.h>
 #include <spdlog/spdlog.h>
@@ -40,13 +40,7 @@ RunSummary runScenario(const Scenario& s_in, const RunOptions& opt) {
   std::unique_ptr<Hdf5Writer> writer;
   std::vector<dem::ContactRecord> contacts;
   if (!s.output.empty()) {
-    std::vector<double> radius;
-    std::vector<int> templ;
-    for (size_t b = 0; b < sim.bodies().size(); ++b) {
-      radius.push_back(sim.clumpTemplate(sim.bodies().templ[b]).equivalentRadius());
-      templ.push_back(sim.bodies().templ[b]);
-    }
-    writer = std::make_unique<Hdf5Writer>(s.output, radius, templ, OutputOptions{s.output_contacts, true});
+    writer = openTrajectory(s.output, sim, OutputOptions{s.output_contacts, true});
     writer->setAttribute("scenario", s.source.string());
     writer->setAttribute("duration_s", s.duration);
     writer->setAttribute("time_step_s", sim.timeStep());
@@ -61,18 +55,7 @@ RunSummary runScenario(const Scenario& s_in, const RunOptions& opt) {
     writer->setAttribute("materials", mats);
   }
   auto writeFrame = [&] {
-    if (!writer) return;
-    if (s.output_contacts) sim.collectContacts(contacts);
-    OutputFrame f;
-    f.time = sim.time();
-    f.position = sim.bodies().x;
-    f.velocity = sim.bodies().v;
-    f.angular_velocity = sim.bodies().omega;
-    f.orientation = sim.bodies().q;
-    f.contacts = contacts;
-    f.kinetic_energy = sim.kineticEnergy();
-    f.potential_energy = sim.potentialEnergy();
-    writer->writeFrame(f);
+    if (writer) writeState(*writer, sim, s.output_contacts, contacts);
   };
 
   const double dt = sim.timeStep();

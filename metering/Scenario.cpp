@@ -1,5 +1,6 @@
 #include "metering/Scenario.hpp"
 
+#include "dem/Inserter.hpp"
 #include "dem/NeighborList.hpp"
 #include "dem/PlaneWall.hpp"
 #include "dem/Random.hpp"
@@ -254,13 +255,6 @@ dem::Quat readOrientation(const Reader& r, const toml::table& t, const std::stri
   return q.normalized();
 }
 
-/// Uniformly random rotation (Shoemake 1992) from three uniforms.
-dem::Quat randomOrientation(dem::Rng& rng) {
-  const double u1 = rng.uniform(), u2 = 2.0 * std::numbers::pi * rng.uniform(), u3 = 2.0 * std::numbers::pi * rng.uniform();
-  const double a = std::sqrt(1.0 - u1), b = std::sqrt(u1);
-  return dem::Quat(a * std::sin(u2), a * std::cos(u2), b * std::sin(u3), b * std::cos(u3)).normalized();
-}
-
 void parseFill(const Reader& r, const toml::table& t, const std::string& path, Scenario& s, TemplateCache& cache,
                dem::Rng& rng) {
   r.checkKeys(t, path, {"shape", "ratio", "count", "material", "box_min", "box_max", "sizes", "radius", "velocity",
@@ -300,17 +294,7 @@ void parseFill(const Reader& r, const toml::table& t, const std::string& path, S
   for (double v : ratio) total += v;
   if (!(total > 0.0)) r.fail(t.get("ratio"), path + ".ratio", "expected at least one positive weight");
   // Exact counts per shape by largest remainder, then a deterministic shuffle.
-  std::vector<long> per(shapes.size());
-  long assigned = 0;
-  std::vector<std::pair<double, size_t>> rem;
-  for (size_t k = 0; k < shapes.size(); ++k) {
-    const double exact = static_cast<double>(count) * ratio[k] / total;
-    per[k] = static_cast<long>(std::floor(exact));
-    assigned += per[k];
-    rem.push_back({exact - static_cast<double>(per[k]), k});
-  }
-  std::stable_sort(rem.begin(), rem.end(), [](auto a, auto b) { return a.first > b.first; });
-  for (size_t k = 0; assigned < count; ++k, ++assigned) ++per[rem[k % rem.size()].second];
+  const std::vector<long> per = apportion(count, ratio);
   std::vector<size_t> order;
   for (size_t k = 0; k < shapes.size(); ++k) order.insert(order.end(), static_cast<size_t>(per[k]), k);
   for (size_t k = order.size(); k > 1; --k) std::swap(order[k - 1], order[static_cast<size_t>(rng.next() % k)]);
@@ -342,7 +326,7 @@ void parseFill(const Reader& r, const toml::table& t, const std::string& path, S
     b.template_id = tids[static_cast<size_t>(k)];
     b.material = material;
     b.position = origin + a * Vec3(static_cast<double>(ix), static_cast<double>(iy), static_cast<double>(iz));
-    b.orientation = random_q ? randomOrientation(rng) : dem::Quat::Identity();
+    b.orientation = random_q ? dem::randomRotation(rng) : dem::Quat::Identity();
     b.velocity = vel;
     if (spread > 0.0) b.velocity += Vec3(spread * (2.0 * rng.uniform() - 1.0), spread * (2.0 * rng.uniform() - 1.0), 0.0);
     s.bodies.push_back(b);
@@ -412,18 +396,40 @@ void parseMaterialsAndPairs(const Reader& r, const toml::table& root, dem::Mater
 
 }
 
-}  // namespace
-
-Scenario parseScenario(const std::string& text, const std::string& name, const std::filesystem::path& base_dir) {
-  Reader r(name);
-  toml::table root;
+/// Parses TOML text, turning syntax errors into "file:line:column: ..." InputErrors.
+toml::table parseToml(const std::string& text, const std::string& name) {
   try {
-    root = toml::parse(text, name);
+    return toml::parse(text, name);
   } catch (const toml::parse_error& e) {
     std::ostringstream s;
     s << name << ":" << e.source().begin.line << ":" << e.source().begin.column << ": TOML syntax error: " << e.description();
     throw InputError(s.str());
   }
+}
+
+}  // namespace
+
+std::vector<long> apportion(long count, std::span<const double> weights) {
+  double total = 0.0;
+  for (double w : weights) total += w;
+  std::vector<long> per(weights.size(), 0);
+  if (weights.empty() || !(total > 0.0)) return per;
+  long assigned = 0;
+  std::vector<std::pair<double, size_t>> rem;
+  for (size_t k = 0; k < weights.size(); ++k) {
+    const double exact = static_cast<double>(count) * weights[k] / total;
+    per[k] = static_cast<long>(std::floor(exact));
+    assigned += per[k];
+    rem.push_back({exact - static_cast<double>(per[k]), k});
+  }
+  std::stable_sort(rem.begin(), rem.end(), [](auto a, auto b) { return a.first > b.first; });
+  for (size_t k = 0; assigned < count; ++k, ++assigned) ++per[rem[k % rem.size()].second];
+  return per;
+}
+
+Scenario parseScenario(const std::string& text, const std::string& name, const std::filesystem::path& base_dir) {
+  Reader r(name);
+  const toml::table root = parseToml(text, name);
   r.checkKeys(root, "", {"simulation", "materials", "pairs", "bodies", "fill", "walls"});
   Scenario s;
   s.source = name;
@@ -531,14 +537,7 @@ Scenario parseScenario(const std::string& text, const std::string& name, const s
 
 dem::MaterialTable parseMaterials(const std::string& text, const std::string& name) {
   Reader r(name);
-  toml::table root;
-  try {
-    root = toml::parse(text, name);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream s;
-    s << name << ":" << e.source().begin.line << ":" << e.source().begin.column << ": TOML syntax error: " << e.description();
-    throw InputError(s.str());
-  }
+  const toml::table root = parseToml(text, name);
   r.checkKeys(root, "", {"materials", "pairs"});
   dem::MaterialTable m;
   parseMaterialsAndPairs(r, root, m);

@@ -9,6 +9,7 @@
 
 #include <filesystem>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -61,6 +62,10 @@ Scenario loadScenario(const std::filesystem::path& file);
 /// Same, from a string (for tests); `name` is used in messages.
 Scenario parseScenario(const std::string& text, const std::string& name,
                        const std::filesystem::path& base_dir = ".");
+
+/// Splits `count` into whole numbers proportional to `weights` (largest
+/// remainder: the parts sum to count and each is within 1 of its exact share).
+std::vector<long> apportion(long count, std::span<const double> weights);
 
 /// Reads only [materials.NAME] and [[pairs]] (a parameter file, e.g.
 /// metering/params/paper.toml); same keys and messages as in scenarios.
