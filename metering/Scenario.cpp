@@ -308,8 +308,9 @@ void parseFill(const Reader& r, const toml::table& t, const std::string& path, S
   // Non-overlapping placement on a cubic lattice of spacing 2 x the largest bounding radius (+2 %).
   const double a = r.number(t, path, "spacing", 2.02 * rb, [&](double v) { return v >= 2.0 * rb; },
                             "a lattice spacing >= 2 x the largest bounding radius [m]");
-  long nx = static_cast<long>(std::floor((hi.x() - lo.x()) / a)), ny = static_cast<long>(std::floor((hi.y() - lo.y()) / a)),
-       nz = static_cast<long>(std::floor((hi.z() - lo.z()) / a));
+  // Lattice cells per axis, capped so the conversion to long stays defined.
+  auto cells = [&](double extent) { return static_cast<long>(std::min(1e9, std::floor(extent / a))); };
+  const long nx = cells(hi.x() - lo.x()), ny = cells(hi.y() - lo.y()), nz = cells(hi.z() - lo.z());
   // In double: a huge box with a small spacing must not overflow the product.
   const double capacity = static_cast<double>(std::max(0L, nx)) * static_cast<double>(std::max(0L, ny)) *
                           static_cast<double>(std::max(0L, nz));
