@@ -56,9 +56,9 @@ class MaterialTable {
   bool hasPair(int a, int b) const;
   /// Pair constants; throws InputError naming both materials if the pair was never defined.
   const PairConstants& pair(int a, int b) const;
-  /// Unchecked access for the contact kernels (call requirePairs() first).
+  /// Unchecked access for the contact kernels (Simulation::validate() checks the pairs first).
   const PairConstants& pairUnchecked(int a, int b) const { return pairs_[static_cast<size_t>(a * size() + b)]; }
-  /// Throws InputError if a pair in `used` (list of material index pairs) is undefined.
+  /// Throws InputError naming both materials if the pair (a, b) is undefined.
   void requirePair(int a, int b) const { (void)pair(a, b); }
 
  private:

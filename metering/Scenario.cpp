@@ -61,8 +61,6 @@ class Reader {
     return s;
   }
 
-  const toml::node* get(const toml::table& t, std::string_view k) const { return t.get(k); }
-
   double number(const toml::table& t, const std::string& path, std::string_view k, std::optional<double> def,
                 const std::function<bool(double)>& ok, const char* expected) const {
     const toml::node* n = t.get(k);
