@@ -409,6 +409,15 @@ void Simulation::computeForces() {
         cand.erase(std::unique(cand.begin(), cand.end()), cand.end());
       }
     }
+    // Let the walls keep their broadphase results for the candidates: relative
+    // motion stays below skin/2 until the next rebuild (margin: the full skin).
+    std::vector<int32_t> all;
+    for (size_t w = 0; w < walls_.size(); ++w) {
+      if (!im.wall_cached[w]) continue;
+      all.clear();
+      for (const auto& blk : im.wall_candidates) all.insert(all.end(), blk[w].begin(), blk[w].end());
+      walls_[w]->prepareCandidates(SphereView{spheres_.x, spheres_.radius}, all, im.skin);
+    }
     im.list_dirty = false;
     ++rebuilds_;
   }

@@ -66,6 +66,13 @@ class Wall {
                            std::vector<WallContact>& out) const {
     for (int32_t i : list) contacts(spheres, i, i + 1, out);
   }
+  /// Called by the solver (serially) after it rebuilt this wall's candidate
+  /// list: `list` (ascending) holds the spheres that contactsFor() will be
+  /// asked about until the next call, each of which moves less than `margin`
+  /// relative to the wall surface meanwhile. A wall may keep per-sphere
+  /// broadphase results found with radius + margin; it must stay exact if a
+  /// sphere moves farther. Default: nothing kept.
+  virtual void prepareCandidates(const SphereView& /*spheres*/, std::span<const int32_t> /*list*/, double /*margin*/) {}
 };
 
 }  // namespace seeddem::dem

@@ -217,12 +217,53 @@ void MeshWall::candidates(const Vec3& center, double radius, Broadphase broadpha
   out = std::move(s.candidates);
 }
 
+void MeshWall::prepareCandidates(const dem::SphereView& spheres, std::span<const int32_t> list, double margin) {
+  CandidateCache& k = cache_;
+  k.margin = std::max(0.0, margin);
+  k.slot.assign(spheres.position.size(), -1);
+  k.center.clear();
+  k.radius.clear();
+  k.offset.assign(1, 0);
+  k.tris.clear();
+  if (!options_.cache_candidates) {
+    k.slot.clear();
+    return;
+  }
+  Scratch s;
+  for (int32_t i : list) {
+    if (i < 0 || static_cast<size_t>(i) >= spheres.position.size()) continue;
+    const Vec3 c = pose_.applyInverse(spheres.position[static_cast<size_t>(i)]);
+    const double r = spheres.radius[static_cast<size_t>(i)];
+    queryCandidates(c, r + k.margin, options_.broadphase, s);
+    k.slot[static_cast<size_t>(i)] = static_cast<int32_t>(k.center.size());
+    k.center.push_back(c);
+    k.radius.push_back(r);
+    k.tris.insert(k.tris.end(), s.candidates.begin(), s.candidates.end());
+    k.offset.push_back(static_cast<int32_t>(k.tris.size()));
+  }
+}
+
 void MeshWall::sphereContacts(int32_t sphere, const Vec3& center, double r, Broadphase broadphase, Scratch& s,
-                              std::vector<dem::WallContact>& out) const {
+                              std::vector<dem::WallContact>& out, bool use_cache) const {
   // The sphere's box in the reference frame is exact: a rigid motion maps a
   // sphere to a sphere, so only its centre needs transforming.
   const Vec3 c = pose_.applyInverse(center);
-  queryCandidates(c, r, broadphase, s);
+  const int32_t e = use_cache && static_cast<size_t>(sphere) < cache_.slot.size()
+                        ? cache_.slot[static_cast<size_t>(sphere)]
+                        : -1;
+  if (e >= 0 && cache_.radius[static_cast<size_t>(e)] == r &&
+      (c - cache_.center[static_cast<size_t>(e)]).squaredNorm() <= cache_.margin * cache_.margin) {
+    // Kept candidates, filtered by the same exact box test as a fresh query
+    // (same set, same order: results identical to the uncached path).
+    s.candidates.clear();
+    const Vec3 lo = c - Vec3::Constant(r), hi = c + Vec3::Constant(r);
+    for (int32_t q = cache_.offset[static_cast<size_t>(e)]; q < cache_.offset[static_cast<size_t>(e) + 1]; ++q) {
+      const int32_t t = cache_.tris[static_cast<size_t>(q)];
+      if (overlaps(tri_box_[static_cast<size_t>(t)], lo, hi)) s.candidates.push_back(t);
+    }
+  } else {
+    queryCandidates(c, r, broadphase, s);
+  }
   if (s.candidates.empty()) return;
 
   // Closest touching triangle per patch.
@@ -349,7 +390,7 @@ void MeshWall::contactsFor(const dem::SphereView& spheres, std::span<const int32
     if (i < 0 || static_cast<size_t>(i) >= spheres.position.size())
       throw std::out_of_range("MeshWall::contactsFor: sphere " + std::to_string(i) + " outside the sphere view");
     sphereContacts(i, spheres.position[static_cast<size_t>(i)], spheres.radius[static_cast<size_t>(i)],
-                   options_.broadphase, s, out);
+                   options_.broadphase, s, out, true);
   }
 }
 

@@ -55,6 +55,9 @@ struct MeshWallOptions {
   std::string name = "mesh";                      ///< for describe() and logs
   double patch_angle_deg = kDefaultPatchAngleDeg; ///< smooth-patch threshold, see SurfacePatches.hpp
   Broadphase broadphase = Broadphase::Bullet;
+  /// Keep per-sphere candidate triangles between neighbour-list rebuilds
+  /// (prepareCandidates). Off = query the tree every step (reference path).
+  bool cache_candidates = true;
 };
 
 class MeshWall final : public dem::Wall {
@@ -77,6 +80,12 @@ class MeshWall final : public dem::Wall {
   void contactsFor(const dem::SphereView& spheres, std::span<const int32_t> list,
                    std::vector<dem::WallContact>& out) const override;
   std::string describe() const override;
+  /// Candidate triangles of each listed sphere within radius + margin, kept
+  /// until the next call; contactsFor() then tests only those while the
+  /// sphere's centre, seen from the wall's frame, has moved less than
+  /// `margin` since (else it queries the tree again). Exact: any triangle
+  /// that can touch the sphere is in the kept set.
+  void prepareCandidates(const dem::SphereView& spheres, std::span<const int32_t> list, double margin) override;
   /// New prescribed motion from now on (e.g. the repose tube starts lifting),
   /// validated as in the constructor; the wall is re-posed at the current
   /// time, the tree is not rebuilt.
@@ -123,10 +132,20 @@ class MeshWall final : public dem::Wall {
   dem::RigidPose pose_;
   double axis_radius_ = 0.0;  // [m] largest vertex distance from the rotation axis (reference frame)
 
+  // Candidate cache written by prepareCandidates() (serial), read by contactsFor().
+  struct CandidateCache {
+    double margin = 0.0;             // [m]
+    std::vector<int32_t> slot;       // per sphere index: entry, or -1
+    std::vector<Vec3> center;        // reference-frame centre at preparation [m]
+    std::vector<double> radius;      // [m]
+    std::vector<int32_t> offset;     // CSR into tris (entries + 1)
+    std::vector<int32_t> tris;
+  } cache_;
+
   struct Scratch;  // per-call buffers (local to one contacts() call: thread-safe)
   void queryCandidates(const Vec3& center_ref, double radius, Broadphase broadphase, Scratch& scratch) const;
   void sphereContacts(int32_t sphere, const Vec3& center, double radius, Broadphase broadphase, Scratch& scratch,
-                      std::vector<dem::WallContact>& out) const;
+                      std::vector<dem::WallContact>& out, bool use_cache = false) const;
 };
 
 }  // namespace seeddem::geometry

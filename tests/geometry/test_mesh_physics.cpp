@@ -208,3 +208,40 @@ TEST(MeshPhysics, ClumpOnATurningPlateGainsThePlateSurfaceSpeed) {
   EXPECT_NEAR((v - surface).norm(), 0.0, 0.01 * surface.norm()) << "v " << v.transpose() << " surface " << surface.transpose();
   EXPECT_NEAR(sim.bodies().omega[0].z(), omega, 0.01 * omega);
 }
+
+// The candidate-triangle cache (MeshWall::prepareCandidates) is an exact
+// optimisation: 150 seed-sized spheres poured into the repose tube, which
+// then lifts, end bitwise identical with and without it.
+TEST(MeshPhysics, CandidateCacheGivesBitwiseIdenticalRuns) {
+  auto run = [](bool cache) {
+    dem::SimulationConfig cfg;
+    cfg.threads = 1;
+    dem::Simulation sim(seedAndPlexiglass(0.709), cfg);
+    const int t = sim.addTemplate(dem::ClumpTemplate::fromSpheres("s", {dem::SphereSpec{Vec3::Zero(), 0.004}}));
+    sim.addWall(std::make_unique<dem::PlaneWall>(Vec3::Zero(), Vec3::UnitZ(), 1));
+    sg::MeshWallOptions o;
+    o.cache_candidates = cache;
+    const int tube = sim.addWall(std::make_unique<sg::MeshWall>(sg::makeTube(0.025, 0.028, 0.0, 0.3, 48), 1, dem::Motion{}, o));
+    for (int k = 0; k < 150; ++k) {
+      dem::BodyInit b;
+      b.template_id = t;
+      b.material = 0;
+      // A loose column, five per layer, thrown outwards against the tube wall.
+      const double a = 2.0 * M_PI * (k % 5) / 5.0 + 0.3 * (k / 5), rr = 0.018;
+      b.position = Vec3(rr * std::cos(a), rr * std::sin(a), 0.006 + 0.0085 * (k / 5));
+      b.velocity = Vec3(0.2 * std::cos(a), 0.2 * std::sin(a), -0.3);
+      sim.addBody(b);
+    }
+    sim.setTimeStep(2e-6, 3.0);
+    sim.run(15000);
+    dem::Motion lift;
+    lift.velocity = Vec3(0, 0, 0.05);
+    lift.translation_start = sim.time();
+    sim.setWallMotion(tube, lift);
+    sim.run(15000);
+    return std::pair{sim.stateHash(), sim.neighborRebuilds()};
+  };
+  const auto with = run(true), without = run(false);
+  EXPECT_GT(with.second, 5) << "the test should cross several neighbour-list rebuilds";
+  EXPECT_EQ(with.first, without.first);
+}
