@@ -2,10 +2,15 @@
 //   seeddem run SCENARIO.toml [--threads N] [--output FILE] [--quiet]
 //   seeddem shapes [--sampled N --seed K]   shape report of the seed clump models
 //   seeddem timestep SCENARIO.toml          time-step estimates only
-// Exit status: 0 success, 2 bad input (message on stderr), 1 internal error.
+//   seeddem repose [--shape S --seeds N --mu-r X --seed K --json F]   angle-of-repose test
+//   seeddem calibrate repose --shape S --mu-r LIST --measured M --replicates R [--json F]
+//   seeddem mesh repose|seed-meter --dir DIR    parametric device meshes
+// Exit status: 0 success, 2 bad input (message on stderr), 1 internal error,
+// 3 calibration ran but the fit does not reach the measured angle.
 #include "dem/Random.hpp"
 #include "dem/SeedShapes.hpp"
 #include "geometry/MeshGenerators.hpp"
+#include "metering/Calibration.hpp"
 #include "metering/ReposeTest.hpp"
 #include "metering/Runner.hpp"
 #include "metering/Scenario.hpp"
@@ -13,11 +18,30 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
 
 using namespace seeddem;
+
+namespace {
+
+/// "--mu-r-pair A:B=VALUE" entries.
+std::vector<std::tuple<std::string, std::string, double>> parsePairOverrides(const std::vector<std::string>& items) {
+  std::vector<std::tuple<std::string, std::string, double>> out;
+  for (const auto& p : items) {
+    const auto colon = p.find(':'), eq = p.find('=');
+    if (colon == std::string::npos || eq == std::string::npos || eq < colon)
+      throw dem::InputError("--mu-r-pair '" + p + "': expected SHAPE:SHAPE=VALUE");
+    const auto v = metering::parseSweep(p.substr(eq + 1));
+    if (v.size() != 1) throw dem::InputError("--mu-r-pair '" + p + "': expected one value");
+    out.emplace_back(p.substr(0, colon), p.substr(colon + 1, eq - colon - 1), v.front());
+  }
+  return out;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"seeddem: DEM simulation of corn seeds in pneumatic seed-metering devices"};
@@ -66,6 +90,39 @@ int main(int argc, char** argv) {
   repose->add_option("--png-dir", png_dir, "write one side-view PNG per azimuth here");
   repose->add_option("-o,--output", rc.output, "HDF5 file: final state and time series");
   repose->add_flag("-q,--quiet", rc.quiet, "no progress output");
+
+  // seeddem calibrate repose: mu_r sweep x replicates, fit, inversion at the measured angle.
+  auto* calibrate = app.add_subcommand("calibrate", "calibrate rolling friction against measurements (docs/calibration.md)");
+  calibrate->require_subcommand(1);
+  auto* cal = calibrate->add_subcommand("repose", "calibrate mu_r of a shape (or a shape pair) against a measured angle of repose");
+  metering::CalibrationConfig cc;
+  std::string cal_mu, cal_measured, cal_pair, cal_fit = "linear", cal_json, cal_params_out, cal_svg, cal_runs;
+  std::vector<std::string> cal_pair_mu;
+  cal->add_option("--shape", cc.base.shape, "horse-tooth | prism | spherical (intra-shape mu_r)")->capture_default_str();
+  cal->add_option("--pair", cal_pair, "calibrate an inter-shape mu_r instead, e.g. horse-tooth:prism (50:50 mix)");
+  cal->add_option("--mu-r", cal_mu, "sweep: comma list (0.001,0.003,0.005) or range FROM:TO:COUNT")->required();
+  cal->add_option("--measured", cal_measured,
+                  "measured angle [deg]: MEAN+-SD[/N], a comma list of test values, or table2:SHAPE")
+      ->required();
+  cal->add_option("--replicates", cc.replicates, "runs per mu_r value (random seeds first-seed, first-seed + 1, ...)")
+      ->capture_default_str();
+  cal->add_option("--first-seed", cc.first_seed, "random seed of the first replicate")->capture_default_str();
+  cal->add_option("--fit", cal_fit, "linear | quadratic")->capture_default_str();
+  cal->add_option("--coverage", cc.coverage, "coverage factor of the reported interval")->capture_default_str();
+  cal->add_option("--jobs", cc.jobs, "runs at once (0 = one per core; each run then uses one thread)")->capture_default_str();
+  cal->add_option("--runs-dir", cal_runs, "keep one JSON per run here; finished runs are reused (resume)");
+  cal->add_option("--seeds", cc.base.seeds, "seeds per run")->capture_default_str();
+  cal->add_option("--lift-speed", cc.base.lift_speed, "cylinder lift speed [m/s]")->capture_default_str();
+  cal->add_option("--params", cc.base.params, "materials and pairs file (default metering/params/paper.toml)");
+  cal->add_option("--mu-r-pair", cal_pair_mu, "fixed inter-shape rolling friction, e.g. horse-tooth:prism=0.0092");
+  cal->add_option("--stiffness-scale", cc.base.stiffness_scale, "multiply the seed shear modulus")->capture_default_str();
+  cal->add_option("--rate", cc.base.rate, "seed generation rate [1/s]")->capture_default_str();
+  cal->add_option("--time-limit", cc.base.time_limit, "simulated time limit per run [s]")->capture_default_str();
+  cal->add_option("-t,--threads", cc.base.threads, "OpenMP threads per run when --jobs 1 (0 = all cores)");
+  cal->add_option("--json", cal_json, "write the calibration summary as JSON");
+  cal->add_option("--write-params", cal_params_out, "write the parameter file with the calibrated mu_r");
+  cal->add_option("--svg", cal_svg, "write the angle-vs-mu_r figure (paper Fig. 10)");
+  cal->add_flag("-q,--quiet", cc.quiet, "no progress output");
 
   // seeddem mesh repose|seed-meter --dir DIR [parameters in mm / deg / rpm]
   auto* mesh = app.add_subcommand("mesh", "write the parametric device meshes (STL, mm; docs/geometry.md)");
@@ -121,12 +178,7 @@ int main(int argc, char** argv) {
         }
     } else if (*repose) {
       if (mu_r >= 0.0) rc.mu_r = mu_r;
-      for (const auto& p : pair_mu) {
-        const auto colon = p.find(':'), eq = p.find('=');
-        if (colon == std::string::npos || eq == std::string::npos || eq < colon)
-          throw dem::InputError("--mu-r-pair '" + p + "': expected SHAPE:SHAPE=VALUE");
-        rc.pair_mu_r.emplace_back(p.substr(0, colon), p.substr(colon + 1, eq - colon - 1), std::stod(p.substr(eq + 1)));
-      }
+      rc.pair_mu_r = parsePairOverrides(pair_mu);
       rc.angle.png_dir = png_dir;
       // Fail on an unwritable JSON path before the run, not after it.
       if (!json_file.empty() && !std::ofstream(json_file)) throw dem::InputError(json_file + ": cannot write the JSON file");
@@ -141,6 +193,59 @@ int main(int argc, char** argv) {
                     r.steps, r.wall_time);
       else
         std::printf("no angle: %s\n", r.angle_error.c_str());
+    } else if (*calibrate) {
+      cc.mu_r = metering::parseSweep(cal_mu);
+      cc.measured = metering::parseMeasuredAngle(cal_measured);
+      if (cal_fit == "linear") cc.degree = 1;
+      else if (cal_fit == "quadratic") cc.degree = 2;
+      else throw dem::InputError("--fit '" + cal_fit + "': expected linear or quadratic");
+      if (!cal_pair.empty()) {
+        const auto colon = cal_pair.find(':');
+        if (colon == std::string::npos) throw dem::InputError("--pair '" + cal_pair + "': expected SHAPE:SHAPE");
+        cc.pair = std::make_pair(cal_pair.substr(0, colon), cal_pair.substr(colon + 1));
+      }
+      cc.base.pair_mu_r = parsePairOverrides(cal_pair_mu);
+      cc.runs_dir = cal_runs;
+      for (const auto& f : {cal_json, cal_params_out, cal_svg})
+        if (!f.empty() && !std::ofstream(f, std::ios::app)) throw dem::InputError(f + ": cannot write this file");
+      const auto [pa, pb] = metering::calibratedPair(cc);
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto res = metering::runCalibration(cc, [&](int done, int total, const metering::CalibrationRun& r) {
+        if (cc.quiet) return;
+        const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        if (r.ok)
+          spdlog::info("calibrate: run {}/{} mu_r {} seed {}: {:.2f} deg{} ({:.0f} s elapsed)", done, total, r.mu_r,
+                       r.seed, r.angle_deg, r.reused ? " (reused)" : "", el);
+        else
+          spdlog::warn("calibrate: run {}/{} mu_r {} seed {}: left out: {} ({:.0f} s elapsed)", done, total, r.mu_r,
+                       r.seed, r.error, el);
+      });
+      const std::string js = metering::calibrationJson(cc, res);
+      if (!cal_json.empty()) std::ofstream(cal_json) << js << "\n";
+      if (!cal_svg.empty()) metering::writeCalibrationSvg(cal_svg, cc, res);
+      std::printf("fit: angle = %.4g + %.4g mu_r%s, R^2 = %.3f, residual sd %.2f deg (%d dof)\n", res.fit.coef[0],
+                  res.fit.coef[1],
+                  res.fit.degree == 2 ? (" + " + std::to_string(res.fit.coef[2]) + " mu_r^2").c_str() : "",
+                  res.fit.r2, res.fit.residual_sd, res.fit.dof);
+      if (!res.inversion) {
+        std::fprintf(stderr, "error: %s\n", res.inversion_error.c_str());
+        return 3;
+      }
+      const auto& inv = *res.inversion;
+      std::printf("calibrated mu_r(%s%s%s) = %.4g, interval [%.4g, %.4g] (k = %.3g, angle uncertainty %.2f deg)%s\n",
+                  pa.c_str(), pa == pb ? "" : "-", pa == pb ? "" : pb.c_str(), inv.mu_r, inv.low, inv.high,
+                  inv.coverage, inv.angle_uncertainty, inv.extrapolated ? "; EXTRAPOLATED beyond the sweep" : "");
+      if (!cal_params_out.empty()) {
+        char note[256];
+        std::snprintf(note, sizeof note, "mu_r(%s, %s) = %.6g, interval [%.6g, %.6g], measured %.3g +- %.3g deg (n = %d)",
+                      pa.c_str(), pb.c_str(), inv.mu_r, inv.low, inv.high, cc.measured.mean, cc.measured.sd,
+                      cc.measured.n);
+        const auto src = cc.base.params.empty()
+                             ? std::filesystem::path(SEEDDEM_SOURCE_DIR) / "metering/params/paper.toml"
+                             : cc.base.params;
+        metering::writeCalibratedParams(src, cal_params_out, pa, pb, inv.mu_r, note);
+        std::printf("wrote %s\n", cal_params_out.c_str());
+      }
     } else if (*mesh) {
       if (*mesh_repose) {
         rp.inner_diameter = rp_id * 1e-3;

@@ -1,0 +1,714 @@
+#include "metering/Calibration.hpp"
+
+#include "dem/SeedShapes.hpp"
+#include "dem/Types.hpp"
+#include "metering/Scenario.hpp"
+#include "metering/SvgPlot.hpp"
+
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <mutex>
+#include <numeric>
+#include <regex>
+#include <sstream>
+#include <thread>
+
+namespace seeddem::metering {
+namespace {
+
+using dem::InputError;
+
+double parseNumber(const std::string& s, const std::string& whole) {
+  size_t used = 0;
+  double v = 0.0;
+  try {
+    v = std::stod(s, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  while (used < s.size() && std::isspace(static_cast<unsigned char>(s[used]))) ++used;
+  if (used != s.size() || s.empty() || !std::isfinite(v))
+    throw InputError("--measured '" + whole + "': '" + s +
+                     "' is not a number (expected MEAN+-SD, MEAN+-SD/N, a comma list of angles, or table2:SHAPE)");
+  return v;
+}
+
+std::string trim(const std::string& s) {
+  const auto a = s.find_first_not_of(" \t"), b = s.find_last_not_of(" \t");
+  return a == std::string::npos ? std::string() : s.substr(a, b - a + 1);
+}
+
+}  // namespace
+
+// --- measured angle --------------------------------------------------------
+
+MeasuredAngle parseMeasuredAngle(const std::string& text) {
+  const std::string t = trim(text);
+  MeasuredAngle m;
+  if (t.rfind("table2:", 0) == 0) {
+    // The paper's Table 2: five cylinder-lifting tests per shape [deg].
+    const std::string shape = t.substr(7);
+    if (shape == "horse-tooth") m.values = {24.7, 25.9, 26.2, 24.7, 25.2};
+    else if (shape == "prism") m.values = {24.1, 23.7, 24.2, 22.9, 22.7};
+    else if (shape == "spherical") m.values = {22.0, 22.7, 21.9, 21.7, 22.6};
+    else throw InputError("--measured '" + text + "': Table 2 has horse-tooth, prism and spherical");
+  } else if (t.find(',') != std::string::npos) {
+    std::stringstream ss(t);
+    std::string item;
+    while (std::getline(ss, item, ',')) m.values.push_back(parseNumber(trim(item), text));
+    if (m.values.size() < 2) throw InputError("--measured '" + text + "': a list needs at least two angles");
+  } else if (const auto pm = t.find("+-"); pm != std::string::npos) {
+    m.mean = parseNumber(trim(t.substr(0, pm)), text);
+    std::string rest = t.substr(pm + 2);
+    if (const auto slash = rest.find('/'); slash != std::string::npos) {
+      const double n = parseNumber(trim(rest.substr(slash + 1)), text);
+      if (n < 1 || n != std::floor(n)) throw InputError("--measured '" + text + "': N after '/' must be a whole number >= 1");
+      m.n = static_cast<int>(n);
+      rest = rest.substr(0, slash);
+    }
+    m.sd = parseNumber(trim(rest), text);
+    if (m.sd < 0.0) throw InputError("--measured '" + text + "': the sd must be >= 0");
+  } else {
+    m.mean = parseNumber(t, text);
+  }
+  if (!m.values.empty()) {
+    m.n = static_cast<int>(m.values.size());
+    m.mean = std::accumulate(m.values.begin(), m.values.end(), 0.0) / m.n;
+    double s = 0.0;
+    for (double v : m.values) s += (v - m.mean) * (v - m.mean);
+    m.sd = std::sqrt(s / (m.n - 1));
+  }
+  if (!(m.mean > 0.0 && m.mean < 90.0)) throw InputError("--measured '" + text + "': the angle must lie in (0, 90) deg");
+  return m;
+}
+
+std::vector<double> parseSweep(const std::string& text) {
+  auto num = [&](const std::string& s) {
+    size_t used = 0;
+    double v = 0.0;
+    try {
+      v = std::stod(trim(s), &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != trim(s).size() || !std::isfinite(v))
+      throw InputError("--mu-r '" + text + "': '" + s + "' is not a number (expected a list A,B,C or a range FROM:TO:COUNT)");
+    return v;
+  };
+  std::vector<double> out;
+  const std::string t = trim(text);
+  if (t.find(':') != std::string::npos) {
+    std::vector<std::string> parts;
+    std::stringstream ss(t);
+    for (std::string item; std::getline(ss, item, ':');) parts.push_back(item);
+    if (parts.size() != 3) throw InputError("--mu-r '" + text + "': a range is FROM:TO:COUNT");
+    const double a = num(parts[0]), b = num(parts[1]), n = num(parts[2]);
+    if (n < 2 || n > 1000 || n != std::floor(n)) throw InputError("--mu-r '" + text + "': COUNT must be a whole number 2..1000");
+    for (int k = 0; k < static_cast<int>(n); ++k) out.push_back(a + (b - a) * k / (n - 1));
+  } else {
+    std::stringstream ss(t);
+    for (std::string item; std::getline(ss, item, ',');) out.push_back(num(item));
+  }
+  for (double v : out)
+    if (v < 0.0) throw InputError("--mu-r '" + text + "': rolling friction must be >= 0");
+  return out;
+}
+
+// --- polynomial fit ----------------------------------------------------------
+
+double PolyFit::eval(double x) const {
+  double v = 0.0;
+  for (size_t k = coef.size(); k-- > 0;) v = v * x + coef[k];
+  return v;
+}
+
+double PolyFit::slope(double x) const {
+  double v = 0.0;
+  for (size_t k = coef.size(); k-- > 1;) v = v * x + static_cast<double>(k) * coef[k];
+  return v;
+}
+
+double PolyFit::standardError(double x) const {
+  const auto p = static_cast<Eigen::Index>(coef.size());
+  if (covariance.rows() != p) return 0.0;
+  Eigen::VectorXd g(p);
+  double xp = 1.0;
+  for (Eigen::Index k = 0; k < p; ++k, xp *= x) g[k] = xp;
+  return std::sqrt(std::max(0.0, g.dot(covariance * g)));
+}
+
+PolyFit fitPolynomial(const std::vector<double>& x, const std::vector<double>& y, int degree) {
+  if (degree < 1 || degree > 3) throw InputError("fit: the degree must be 1, 2 or 3");
+  if (x.size() != y.size()) throw InputError("fit: x and y differ in length");
+  const auto n = static_cast<Eigen::Index>(x.size()), p = static_cast<Eigen::Index>(degree + 1);
+  std::vector<double> distinct(x);
+  std::sort(distinct.begin(), distinct.end());
+  distinct.erase(std::unique(distinct.begin(), distinct.end()), distinct.end());
+  if (static_cast<Eigen::Index>(distinct.size()) < p || n < p + 1)
+    throw InputError("fit: a degree-" + std::to_string(degree) + " fit needs at least " + std::to_string(p) +
+                     " distinct mu_r values and " + std::to_string(p + 1) + " valid runs (have " +
+                     std::to_string(distinct.size()) + " and " + std::to_string(n) + ")");
+  // Fit in u = x / xs for conditioning, then scale the coefficients back.
+  double xs = 0.0;
+  for (double v : x) xs = std::max(xs, std::abs(v));
+  if (xs == 0.0) xs = 1.0;
+  Eigen::MatrixXd A(n, p);
+  Eigen::VectorXd b(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    double up = 1.0;
+    for (Eigen::Index k = 0; k < p; ++k, up *= x[static_cast<size_t>(i)] / xs) A(i, k) = up;
+    b[i] = y[static_cast<size_t>(i)];
+  }
+  const Eigen::VectorXd a = A.colPivHouseholderQr().solve(b);
+  const Eigen::VectorXd r = b - A * a;
+  PolyFit f;
+  f.degree = degree;
+  f.dof = static_cast<int>(n - p);
+  const double ssr = r.squaredNorm();
+  const double ybar = b.mean();
+  const double sst = (b.array() - ybar).square().sum();
+  f.r2 = sst > 0.0 ? 1.0 - ssr / sst : (ssr == 0.0 ? 1.0 : 0.0);
+  f.residual_sd = std::sqrt(ssr / f.dof);
+  f.residuals.assign(r.data(), r.data() + n);
+  const Eigen::MatrixXd cu = f.residual_sd * f.residual_sd * (A.transpose() * A).inverse();
+  f.coef.resize(static_cast<size_t>(p));
+  f.covariance.resize(p, p);
+  for (Eigen::Index k = 0; k < p; ++k) {
+    f.coef[static_cast<size_t>(k)] = a[k] / std::pow(xs, static_cast<double>(k));
+    for (Eigen::Index l = 0; l < p; ++l) f.covariance(k, l) = cu(k, l) / std::pow(xs, static_cast<double>(k + l));
+  }
+  return f;
+}
+
+// --- inversion ---------------------------------------------------------------
+
+namespace {
+
+/// Root of fit(x) = target between a and b (fit(a) - target and fit(b) - target
+/// of opposite sign), by bisection.
+double bisect(const PolyFit& f, double target, double a, double b) {
+  double fa = f.eval(a) - target;
+  for (int it = 0; it < 200; ++it) {
+    const double m = 0.5 * (a + b), fm = f.eval(m) - target;
+    if ((fm < 0.0) == (fa < 0.0)) {
+      a = m;
+      fa = fm;
+    } else {
+      b = m;
+    }
+  }
+  return 0.5 * (a + b);
+}
+
+/// First crossing of `target` walking from x0 in direction dir (+1 / -1) up to
+/// `limit`, on a fine grid; nullopt if none.
+std::optional<double> walkTo(const PolyFit& f, double target, double x0, double limit, int steps = 4000) {
+  const double h = (limit - x0) / steps;
+  double xa = x0, fa = f.eval(xa) - target;
+  if (fa == 0.0) return xa;
+  for (int i = 1; i <= steps; ++i) {
+    const double xb = x0 + h * i, fb = f.eval(xb) - target;
+    if (fb == 0.0) return xb;
+    if ((fa < 0.0) != (fb < 0.0)) return bisect(f, target, xa, xb);
+    xa = xb;
+    fa = fb;
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+Inversion invertFit(const PolyFit& fit, double lo, double hi, const MeasuredAngle& measured, double coverage) {
+  if (!(hi > lo)) throw InputError("calibration: the sweep needs at least two distinct mu_r values");
+  if (!(coverage > 0.0)) throw InputError("calibration: the coverage factor must be > 0");
+  const double w = hi - lo;
+  const double dlo = std::max(0.0, lo - w), dhi = hi + w;  // search domain (mu_r >= 0)
+  // Roots of fit = mean on a grid over the domain.
+  std::vector<double> roots;
+  const int N = 4000;
+  const double h = (dhi - dlo) / N;
+  double xa = dlo, fa = fit.eval(xa) - measured.mean;
+  for (int i = 1; i <= N; ++i) {
+    const double xb = dlo + h * i, fb = fit.eval(xb) - measured.mean;
+    if (fa == 0.0) roots.push_back(xa);
+    else if ((fa < 0.0) != (fb < 0.0)) roots.push_back(bisect(fit, measured.mean, xa, xb));
+    xa = xb;
+    fa = fb;
+  }
+  if (roots.empty()) {
+    char b[256];
+    std::snprintf(b, sizeof b,
+                  "calibration: the fitted angle (%.2f deg at mu_r %.4g to %.2f deg at %.4g) does not reach the "
+                  "measured %.2f deg within mu_r [%.4g, %.4g]; widen the sweep",
+                  fit.eval(lo), lo, fit.eval(hi), hi, measured.mean, dlo, dhi);
+    throw InputError(b);
+  }
+  // Prefer a root inside the sweep; more than one there = not monotonic.
+  std::vector<double> inside;
+  for (double r : roots)
+    if (r >= lo && r <= hi) inside.push_back(r);
+  if (inside.size() > 1)
+    throw InputError("calibration: the fitted angle is not monotonic in mu_r over the sweep (several solutions); "
+                     "use a linear fit or a narrower sweep");
+  Inversion inv;
+  inv.coverage = coverage;
+  if (!inside.empty()) {
+    inv.mu_r = inside.front();
+  } else {
+    inv.mu_r = roots.front();
+    for (double r : roots)
+      if (std::min(std::abs(r - lo), std::abs(r - hi)) < std::min(std::abs(inv.mu_r - lo), std::abs(inv.mu_r - hi)))
+        inv.mu_r = r;
+  }
+  const double slope = fit.slope(inv.mu_r);
+  if (slope == 0.0) throw InputError("calibration: the fitted angle is flat at the solution; mu_r is not identifiable");
+  const double se_m = measured.standardError(), se_f = fit.standardError(inv.mu_r);
+  inv.angle_uncertainty = std::sqrt(se_m * se_m + se_f * se_f);
+  const double d = coverage * inv.angle_uncertainty;
+  // Walk along the branch through the solution: lower angle target on the side
+  // where the fit decreases.
+  const double far_lo = std::max(0.0, lo - 10.0 * w), far_hi = hi + 10.0 * w;
+  const double t_left = slope > 0.0 ? measured.mean - d : measured.mean + d;
+  const double t_right = slope > 0.0 ? measured.mean + d : measured.mean - d;
+  const auto left = walkTo(fit, t_left, inv.mu_r, far_lo);
+  const auto right = walkTo(fit, t_right, inv.mu_r, far_hi);
+  inv.low = left ? *left : far_lo;
+  inv.high = right ? *right : far_hi;
+  inv.extrapolated = inv.mu_r < lo || inv.mu_r > hi || inv.low < lo || inv.high > hi || !left || !right;
+  return inv;
+}
+
+// --- sweep -------------------------------------------------------------------
+
+std::pair<std::string, std::string> calibratedPair(const CalibrationConfig& cfg) {
+  if (cfg.pair) return *cfg.pair;
+  const auto s = dem::parseSeedShape(cfg.base.shape);
+  if (!s) throw InputError("calibrate: --shape must be " + dem::seedShapeNames() + " (or give --pair A:B)");
+  const std::string n(dem::toString(*s));
+  return {n, n};
+}
+
+ReposeConfig calibrationRunConfig(const CalibrationConfig& cfg, double mu_r, std::uint64_t seed) {
+  ReposeConfig c = cfg.base;
+  c.seed = seed;
+  c.quiet = true;
+  c.output.clear();
+  c.angle.png_dir.clear();
+  if (cfg.pair) {
+    const char* names[3] = {"horse-tooth", "prism", "spherical"};
+    c.shape = "mix";
+    c.mix_ratio = {0.0, 0.0, 0.0};
+    for (int k = 0; k < 3; ++k)
+      if (cfg.pair->first == names[k] || cfg.pair->second == names[k]) c.mix_ratio[static_cast<size_t>(k)] = 1.0;
+    c.pair_mu_r.emplace_back(cfg.pair->first, cfg.pair->second, mu_r);
+  } else {
+    c.mu_r = mu_r;
+  }
+  return c;
+}
+
+namespace {
+
+/// Everything that decides a run's result, as text: a cached run is reused
+/// only if this matches exactly (the parameter file by content).
+std::string runKey(const ReposeConfig& c) {
+  nlohmann::json k;
+  k["shape"] = c.shape;
+  k["mix_ratio"] = c.mix_ratio;
+  k["seeds"] = c.seeds;
+  k["seed"] = c.seed;
+  k["lift_speed"] = c.lift_speed;
+  k["fill"] = {c.fill_bottom, c.fill_top, c.rate, c.insert_speed};
+  k["rest_speed"] = c.rest_speed;
+  k["settle_limit"] = c.settle_limit;
+  k["clearance"] = c.clearance;
+  k["time_limit"] = c.time_limit;
+  k["stiffness_scale"] = c.stiffness_scale;
+  k["time_step"] = c.time_step ? *c.time_step : 0.0;
+  k["mu_r"] = c.mu_r ? *c.mu_r : -1.0;
+  for (const auto& [a, b, mu] : c.pair_mu_r) k["pairs"].push_back({a, b, mu});
+  auto content = [](const std::filesystem::path& p) {
+    std::ifstream f(p, std::ios::binary);
+    std::ostringstream s;
+    s << f.rdbuf();
+    return s.str();
+  };
+  const auto src = std::filesystem::path(SEEDDEM_SOURCE_DIR);
+  k["params"] = content(c.params.empty() ? src / "metering/params/paper.toml" : c.params);
+  k["cylinder"] = content(c.cylinder.empty() ? src / "meshes/repose/cylinder.stl" : c.cylinder).size();
+  k["tube_inner_radius"] = c.tube_inner_radius;
+  return k.dump();
+}
+
+std::string runFileName(const CalibrationConfig& cfg, double mu_r, std::uint64_t seed) {
+  const auto [a, b] = calibratedPair(cfg);
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "%s%s%s_mu%.6g_seed%llu.json", a.c_str(), a == b ? "" : "--",
+                a == b ? "" : b.c_str(), mu_r, static_cast<unsigned long long>(seed));
+  return buf;
+}
+
+CalibrationRun fromJson(const nlohmann::json& j, double mu_r, std::uint64_t seed) {
+  CalibrationRun r;
+  r.mu_r = mu_r;
+  r.seed = seed;
+  r.settled = j.value("settled", false);
+  r.wall_time_s = j.value("wall_time_s", 0.0);
+  if (j.contains("angle_deg") && j["angle_deg"].is_number()) {
+    r.angle_deg = j["angle_deg"].get<double>();
+    r.angle_sd_deg = j.value("angle_sd_deg", 0.0);
+    r.pile_height_mm = j.value("pile_height_mm", 0.0);
+  } else {
+    r.error = j.value("angle_error", std::string("no angle"));
+  }
+  if (!r.settled && r.error.empty()) r.error = "not at rest within the time limit";
+  r.ok = r.settled && r.error.empty();
+  return r;
+}
+
+}  // namespace
+
+CalibrationResult runCalibration(const CalibrationConfig& cfg,
+                                 const std::function<void(int, int, const CalibrationRun&)>& progress) {
+  if (cfg.mu_r.size() < 2) throw InputError("calibrate: --mu-r needs at least two values");
+  for (double m : cfg.mu_r)
+    if (!(m >= 0.0) || !std::isfinite(m)) throw InputError("calibrate: --mu-r values must be >= 0");
+  if (cfg.replicates < 1 || cfg.replicates > 1000) throw InputError("calibrate: --replicates must be 1..1000");
+  if (cfg.degree < 1 || cfg.degree > 2) throw InputError("calibrate: --fit must be linear or quadratic");
+  if (cfg.pair) {
+    for (const auto& s : {cfg.pair->first, cfg.pair->second})
+      if (s != "horse-tooth" && s != "prism" && s != "spherical")
+        throw InputError("calibrate: --pair shapes must be horse-tooth, prism or spherical (got '" + s + "')");
+    if (cfg.pair->first == cfg.pair->second)
+      throw InputError("calibrate: --pair needs two different shapes (use --shape for the intra-shape value)");
+  } else {
+    (void)calibratedPair(cfg);
+  }
+  if (!cfg.runs_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(cfg.runs_dir, ec);
+    if (ec) throw InputError(cfg.runs_dir.string() + ": cannot create the runs folder: " + ec.message());
+  }
+
+  struct Job {
+    double mu;
+    std::uint64_t seed;
+  };
+  std::vector<Job> jobs;
+  for (double m : cfg.mu_r)
+    for (int r = 0; r < cfg.replicates; ++r) jobs.push_back({m, cfg.first_seed + static_cast<std::uint64_t>(r)});
+
+  CalibrationResult res;
+  res.runs.resize(jobs.size());
+  const int hw = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int workers = std::clamp(cfg.jobs > 0 ? cfg.jobs : hw, 1, static_cast<int>(jobs.size()));
+  std::atomic<size_t> next{0};
+  std::atomic<int> done{0};
+  std::mutex mu;
+  std::exception_ptr input_error;
+  auto work = [&] {
+    for (size_t i; (i = next.fetch_add(1)) < jobs.size();) {
+      const Job& jb = jobs[i];
+      ReposeConfig rc = calibrationRunConfig(cfg, jb.mu, jb.seed);
+      if (workers > 1) rc.threads = 1;
+      CalibrationRun run;
+      run.mu_r = jb.mu;
+      run.seed = jb.seed;
+      try {
+        const std::string key = runKey(rc);
+        const auto file = cfg.runs_dir.empty() ? std::filesystem::path() : cfg.runs_dir / runFileName(cfg, jb.mu, jb.seed);
+        bool have = false;
+        if (!file.empty() && std::filesystem::exists(file)) {
+          try {
+            std::ifstream f(file);
+            const auto j = nlohmann::json::parse(f);
+            if (j.value("run_key", std::string()) == key) {
+              run = fromJson(j, jb.mu, jb.seed);
+              run.reused = have = true;
+            }
+          } catch (const std::exception&) {
+            // unreadable or partial file: run again
+          }
+        }
+        if (!have) {
+          const ReposeResult rr = runRepose(rc);
+          auto j = nlohmann::json::parse(reposeJson(rc, rr));
+          j["run_key"] = key;
+          if (!file.empty()) {
+            // Write then rename: an interrupted calibration never leaves a
+            // half-written run that a resume would trust.
+            const auto tmp = std::filesystem::path(file.string() + ".tmp");
+            {
+              std::ofstream f(tmp);
+              f << j.dump(2) << "\n";
+              if (!f) throw InputError(tmp.string() + ": cannot write the run record");
+            }
+            std::filesystem::rename(tmp, file);
+          }
+          run = fromJson(j, jb.mu, jb.seed);
+        }
+      } catch (const InputError&) {
+        std::lock_guard<std::mutex> lock(mu);
+        if (!input_error) input_error = std::current_exception();
+        next = jobs.size();  // bad configuration: every run would fail the same way
+        return;
+      } catch (const std::exception& e) {
+        run.error = e.what();
+        run.ok = false;
+      }
+      std::lock_guard<std::mutex> lock(mu);
+      res.runs[i] = run;
+      const int d = ++done;
+      if (progress) progress(d, static_cast<int>(jobs.size()), run);
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int w = 1; w < workers; ++w) pool.emplace_back(work);
+  work();
+  for (auto& t : pool) t.join();
+  if (input_error) std::rethrow_exception(input_error);
+
+  // Fit over every valid replicate value.
+  std::vector<double> x, y;
+  for (const auto& r : res.runs)
+    if (r.ok) {
+      x.push_back(r.mu_r);
+      y.push_back(r.angle_deg);
+    }
+  res.fit = fitPolynomial(x, y, cfg.degree);
+  // Trend of the per-value means (Spearman sign: rises monotonically?).
+  std::vector<double> means;
+  std::vector<double> mus(cfg.mu_r);
+  std::sort(mus.begin(), mus.end());
+  mus.erase(std::unique(mus.begin(), mus.end()), mus.end());
+  for (double m : mus) {
+    double s = 0.0;
+    int n = 0;
+    for (const auto& r : res.runs)
+      if (r.ok && r.mu_r == m) s += r.angle_deg, ++n;
+    if (n) means.push_back(s / n);
+  }
+  res.increasing = means.size() >= 2;
+  for (size_t k = 1; k < means.size(); ++k) res.increasing = res.increasing && means[k] > means[k - 1];
+  try {
+    res.inversion = invertFit(res.fit, mus.front(), mus.back(), cfg.measured, cfg.coverage);
+  } catch (const InputError& e) {
+    res.inversion_error = e.what();
+  }
+  return res;
+}
+
+std::string calibrationJson(const CalibrationConfig& cfg, const CalibrationResult& r) {
+  nlohmann::json j;
+  const auto [a, b] = calibratedPair(cfg);
+  j["pair"] = {a, b};
+  j["shape"] = cfg.pair ? "mix 50:50" : cfg.base.shape;
+  j["seeds"] = cfg.base.seeds;
+  j["lift_speed_m_s"] = cfg.base.lift_speed;
+  j["stiffness_scale"] = cfg.base.stiffness_scale;
+  j["replicates"] = cfg.replicates;
+  j["measured"] = {{"mean_deg", cfg.measured.mean},
+                   {"sd_deg", cfg.measured.sd},
+                   {"n", cfg.measured.n},
+                   {"values_deg", cfg.measured.values}};
+  nlohmann::json sweep = nlohmann::json::array();
+  std::vector<double> mus(cfg.mu_r);
+  std::sort(mus.begin(), mus.end());
+  mus.erase(std::unique(mus.begin(), mus.end()), mus.end());
+  for (double m : mus) {
+    std::vector<double> angles;
+    nlohmann::json runs = nlohmann::json::array();
+    for (const auto& run : r.runs) {
+      if (run.mu_r != m) continue;
+      nlohmann::json e{{"seed", run.seed}, {"settled", run.settled}, {"wall_time_s", run.wall_time_s},
+                       {"reused", run.reused}};
+      if (run.ok) {
+        e["angle_deg"] = run.angle_deg;
+        e["angle_sd_deg"] = run.angle_sd_deg;
+        e["pile_height_mm"] = run.pile_height_mm;
+        angles.push_back(run.angle_deg);
+      } else {
+        e["angle_deg"] = nullptr;
+        e["error"] = run.error;
+      }
+      runs.push_back(e);
+    }
+    nlohmann::json row{{"mu_r", m}, {"runs", runs}, {"valid", angles.size()}};
+    if (!angles.empty()) {
+      const double mean = std::accumulate(angles.begin(), angles.end(), 0.0) / static_cast<double>(angles.size());
+      double s = 0.0;
+      for (double v : angles) s += (v - mean) * (v - mean);
+      row["angle_mean_deg"] = mean;
+      row["angle_sd_deg"] = angles.size() > 1 ? std::sqrt(s / static_cast<double>(angles.size() - 1)) : 0.0;
+      row["fit_deg"] = r.fit.eval(m);
+    }
+    sweep.push_back(row);
+  }
+  j["sweep"] = sweep;
+  j["fit"] = {{"degree", r.fit.degree},
+              {"coefficients", r.fit.coef},
+              {"r2", r.fit.r2},
+              {"residual_sd_deg", r.fit.residual_sd},
+              {"dof", r.fit.dof},
+              {"residuals_deg", r.fit.residuals}};
+  j["angle_rises_with_mu_r"] = r.increasing;
+  if (r.inversion) {
+    j["mu_r"] = r.inversion->mu_r;
+    j["mu_r_low"] = r.inversion->low;
+    j["mu_r_high"] = r.inversion->high;
+    j["angle_uncertainty_deg"] = r.inversion->angle_uncertainty;
+    j["coverage_factor"] = r.inversion->coverage;
+    j["extrapolated"] = r.inversion->extrapolated;
+  } else {
+    j["mu_r"] = nullptr;
+    j["mu_r_low"] = nullptr;
+    j["mu_r_high"] = nullptr;
+    j["error"] = r.inversion_error;
+  }
+  return j.dump(2);
+}
+
+void writeCalibratedParams(const std::filesystem::path& in, const std::filesystem::path& out, const std::string& a,
+                           const std::string& b, double mu_r, const std::string& note) {
+  // Edit the text, not a re-serialised table, so that the user's comments
+  // and layout survive; then check the result by reading it back.
+  const dem::MaterialTable before = loadMaterials(in);  // file:line:key errors for a bad input
+  std::ifstream src(in);
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(src, l);) lines.push_back(l);
+  const std::regex header(R"(^\s*\[)"), pairs_header(R"(^\s*\[\[\s*pairs\s*\]\])");
+  const std::regex materials(R"(^\s*materials\s*=\s*\[\s*["']([^"']+)["']\s*,\s*["']([^"']+)["']\s*\])");
+  const std::regex rolling(R"(^(\s*rolling_friction\s*=\s*)([^#]*?)(\s*(#.*)?)$)");
+  char value[64];
+  std::snprintf(value, sizeof value, "%.6g", mu_r);
+  int edited = 0;
+  for (size_t i = 0; i < lines.size(); ++i) {
+    if (!std::regex_search(lines[i], pairs_header)) continue;
+    size_t end = i + 1;
+    while (end < lines.size() && !std::regex_search(lines[end], header)) ++end;
+    size_t mat_line = lines.size(), roll_line = lines.size();
+    std::smatch m;
+    for (size_t k = i + 1; k < end; ++k) {
+      if (std::regex_search(lines[k], m, materials) &&
+          ((m[1] == a && m[2] == b) || (m[1] == b && m[2] == a)))
+        mat_line = k;
+      if (std::regex_search(lines[k], rolling)) roll_line = k;
+    }
+    if (mat_line == lines.size()) continue;
+    if (roll_line != lines.size()) {
+      std::smatch r;
+      std::regex_search(lines[roll_line], r, rolling);
+      lines[roll_line] = r[1].str() + value + "   # calibrated (was " + r[2].str() + ")";
+    } else {
+      lines.insert(lines.begin() + static_cast<std::ptrdiff_t>(mat_line) + 1,
+                   std::string("rolling_friction = ") + value + "   # calibrated");
+    }
+    ++edited;
+  }
+  if (edited == 0)
+    throw InputError(in.string() + ": no [[pairs]] entry with materials = [\"" + a + "\", \"" + b +
+                     "\"] to calibrate");
+  {
+    std::ofstream f(out);
+    if (!f) throw InputError(out.string() + ": cannot write the parameter file");
+    f << "# Written by `seeddem calibrate repose` from " << in.string() << ".\n";
+    std::istringstream ns(note);
+    for (std::string line; std::getline(ns, line);) f << "# " << line << "\n";
+    for (const auto& l : lines) f << l << "\n";
+    if (!f) throw InputError(out.string() + ": write failed");
+  }
+  // What we wrote must read back with the new value and nothing else changed.
+  const dem::MaterialTable after = loadMaterials(out);
+  const auto& p = after.pair(after.index(a), after.index(b)).params;
+  if (std::abs(p.rolling_friction - std::stod(value)) > 1e-12 || after.size() != before.size())
+    throw InputError(out.string() + ": the written parameter file does not read back as intended");
+}
+
+void writeCalibrationSvg(const std::filesystem::path& file, const CalibrationConfig& cfg, const CalibrationResult& r) {
+  const auto [a, b] = calibratedPair(cfg);
+  SvgChart c;
+  c.title = a == b ? "Angle of repose vs rolling friction: " + a + " (" + std::to_string(cfg.base.seeds) + " seeds)"
+                   : "Angle of repose vs rolling friction " + a + "-" + b + " (50:50 mix)";
+  c.x_label = "rolling friction mu_r (" + a + (a == b ? "" : "-" + b) + ")";
+  c.y_label = "angle of repose [deg]";
+  SvgSeries reps;
+  reps.style = SvgSeries::Style::Markers;
+  reps.label = "replicate runs";
+  reps.color = "#999999";
+  reps.width = 1.2;
+  SvgSeries means;
+  means.style = SvgSeries::Style::Markers;
+  means.label = "mean +- sd";
+  means.color = "#1f77b4";
+  means.width = 2.0;
+  std::vector<double> mus(cfg.mu_r);
+  std::sort(mus.begin(), mus.end());
+  mus.erase(std::unique(mus.begin(), mus.end()), mus.end());
+  for (double m : mus) {
+    std::vector<double> v;
+    for (const auto& run : r.runs)
+      if (run.ok && run.mu_r == m) {
+        reps.x.push_back(m);
+        reps.y.push_back(run.angle_deg);
+        v.push_back(run.angle_deg);
+      }
+    if (v.empty()) continue;
+    const double mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+    double s = 0.0;
+    for (double e : v) s += (e - mean) * (e - mean);
+    means.x.push_back(m);
+    means.y.push_back(mean);
+    means.y_err.push_back(v.size() > 1 ? std::sqrt(s / static_cast<double>(v.size() - 1)) : 0.0);
+  }
+  SvgSeries fit;
+  fit.label = r.fit.degree == 1 ? "linear fit" : "quadratic fit";
+  char r2[64];
+  std::snprintf(r2, sizeof r2, " (R^2 = %.3f)", r.fit.r2);
+  fit.label += r2;
+  fit.color = "#d62728";
+  const double lo = mus.front(), hi = mus.back(), w = hi - lo;
+  double x0 = lo - 0.05 * w, x1 = hi + 0.05 * w;
+  if (r.inversion) x0 = std::min(x0, r.inversion->low), x1 = std::max(x1, r.inversion->high);
+  x0 = std::max(0.0, x0);
+  for (int i = 0; i <= 100; ++i) {
+    const double x = x0 + (x1 - x0) * i / 100.0;
+    fit.x.push_back(x);
+    fit.y.push_back(r.fit.eval(x));
+  }
+  c.series = {reps, means, fit};
+  SvgBand meas;
+  meas.from = cfg.measured.mean - cfg.measured.sd;
+  meas.to = cfg.measured.mean + cfg.measured.sd;
+  meas.line = cfg.measured.mean;
+  meas.has_line = true;
+  meas.color = "#2ca02c";
+  char ml[96];
+  std::snprintf(ml, sizeof ml, "measured %.2f +- %.2f deg (n = %d)", cfg.measured.mean, cfg.measured.sd, cfg.measured.n);
+  meas.label = ml;
+  c.bands.push_back(meas);
+  if (r.inversion) {
+    SvgBand cal;
+    cal.horizontal = false;
+    cal.from = r.inversion->low;
+    cal.to = r.inversion->high;
+    cal.line = r.inversion->mu_r;
+    cal.has_line = true;
+    cal.color = "#ff7f0e";
+    char cl[128];
+    std::snprintf(cl, sizeof cl, "calibrated mu_r %.4g [%.4g, %.4g]", r.inversion->mu_r, r.inversion->low,
+                  r.inversion->high);
+    cal.label = cl;
+    c.bands.push_back(cal);
+  }
+  c.x_min = x0;
+  c.x_max = x1;
+  writeSvg(file, c);
+}
+
+}  // namespace seeddem::metering

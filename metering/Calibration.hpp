@@ -1,0 +1,138 @@
+#pragma once
+// Rolling-friction calibration against a measured angle of repose (the
+// paper's Fig. 10 workflow, docs/calibration.md): sweep mu_r, run R
+// replicate repose tests per value with different random seeds, fit the
+// angle as a polynomial in mu_r over all replicate values, and invert the fit
+// at the measured angle. The reported interval combines the measurement's
+// standard error and the fit's standard error at the solution (which carries
+// the replicate scatter), times a coverage factor.
+//
+// The numerical parts (fit, inversion, parsing) are free functions so that
+// they can be tested against closed forms without running simulations.
+#include "metering/ReposeTest.hpp"
+
+#include <Eigen/Dense>
+
+#include <cmath>
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace seeddem::metering {
+
+/// A measured angle of repose [deg]: replicate values, or mean and sd over n tests.
+struct MeasuredAngle {
+  double mean = 0.0;
+  double sd = 0.0;
+  int n = 1;
+  std::vector<double> values;  ///< raw replicate values if given
+  /// Standard error of the mean [deg].
+  double standardError() const { return n > 0 ? sd / std::sqrt(static_cast<double>(n)) : sd; }
+};
+
+/// Accepts "25.3+-0.62" (n = 1: the sd is taken as the uncertainty of one
+/// test), "25.3+-0.62/5" (mean, sd over 5 tests), a comma list of replicate
+/// values "24.7,25.9,26.2,24.7,25.2", or "table2:SHAPE" for the paper's Table 2
+/// (horse-tooth, prism, spherical). Throws dem::InputError naming the text.
+MeasuredAngle parseMeasuredAngle(const std::string& text);
+
+/// A list of values "0.001,0.003,0.005", a range "FROM:TO:COUNT" (COUNT
+/// evenly spaced values, ends included) or one number. Throws dem::InputError.
+std::vector<double> parseSweep(const std::string& text);
+
+/// Least-squares polynomial y = c0 + c1 x + ... + c_d x^d.
+struct PolyFit {
+  int degree = 1;
+  std::vector<double> coef;
+  double r2 = 0.0;
+  std::vector<double> residuals;  ///< per observation, y - fit
+  double residual_sd = 0.0;       ///< sqrt(SSR / dof)
+  int dof = 0;                    ///< observations - (degree + 1)
+  Eigen::MatrixXd covariance;     ///< of coef: s^2 (X^T X)^-1
+  double eval(double x) const;
+  double slope(double x) const;
+  /// Standard error of the fitted mean at x: sqrt(g^T C g), g = (1, x, x^2, ...).
+  double standardError(double x) const;
+};
+
+/// Throws dem::InputError if there are fewer than degree + 2 observations or
+/// fewer than degree + 1 distinct x values.
+PolyFit fitPolynomial(const std::vector<double>& x, const std::vector<double>& y, int degree);
+
+struct Inversion {
+  double mu_r = 0.0, low = 0.0, high = 0.0;
+  double angle_uncertainty = 0.0;  ///< combined standard uncertainty of the target angle [deg]
+  double coverage = 2.0;
+  bool extrapolated = false;       ///< some end of the interval lies outside the sweep range
+};
+
+/// Solves fit(mu) = measured.mean on [lo, hi] (extended by one range width on
+/// each side, flagged as extrapolated). u^2 = se(measured)^2 + se_fit(mu)^2;
+/// the interval solves fit(mu) = mean -/+ coverage * u. Throws dem::InputError
+/// if the fit does not reach the measured angle or is not monotonic there.
+Inversion invertFit(const PolyFit& fit, double lo, double hi, const MeasuredAngle& measured, double coverage = 2.0);
+
+struct CalibrationConfig {
+  ReposeConfig base;  ///< shape, seeds, lift speed, params, ... of every run
+  /// Which rolling friction is swept: the intra-shape value of base.shape, or
+  /// an inter-shape pair (base.shape is then a 50:50 mix of the two).
+  std::optional<std::pair<std::string, std::string>> pair;
+  std::vector<double> mu_r;       ///< sweep values
+  int replicates = 3;
+  std::uint64_t first_seed = 1;   ///< replicate r uses random seed first_seed + r
+  MeasuredAngle measured;
+  int degree = 1;                 ///< 1 linear, 2 quadratic
+  double coverage = 2.0;
+  int jobs = 0;                   ///< runs at once (0 = all cores); each run then uses one thread
+  std::filesystem::path runs_dir; ///< per-run JSON; finished runs found there are reused (resume)
+  bool quiet = false;
+};
+
+struct CalibrationRun {
+  double mu_r = 0.0;
+  std::uint64_t seed = 0;
+  bool ok = false;                ///< settled and angle measured
+  bool settled = false;
+  double angle_deg = 0.0, angle_sd_deg = 0.0, pile_height_mm = 0.0;
+  double wall_time_s = 0.0;
+  bool reused = false;            ///< read back from runs_dir
+  std::string error;
+};
+
+struct CalibrationResult {
+  std::vector<CalibrationRun> runs;  ///< sweep order: mu_r major, replicate minor
+  PolyFit fit;
+  std::optional<Inversion> inversion;
+  std::string inversion_error;       ///< why there is no inversion
+  bool increasing = false;           ///< mean angle rises over the sweep (Spearman on means)
+};
+
+/// Which material pair a calibration sweeps, as names in the parameter file.
+std::pair<std::string, std::string> calibratedPair(const CalibrationConfig& cfg);
+
+/// The repose configuration of one run of the sweep.
+ReposeConfig calibrationRunConfig(const CalibrationConfig& cfg, double mu_r, std::uint64_t seed);
+
+/// Runs (or reuses) every sweep run, fits and inverts. Runs that fail or do
+/// not settle are reported and left out of the fit. `progress` (optional) is
+/// called after each run with (done, total, run).
+CalibrationResult runCalibration(const CalibrationConfig& cfg,
+                                 const std::function<void(int, int, const CalibrationRun&)>& progress = {});
+
+std::string calibrationJson(const CalibrationConfig& cfg, const CalibrationResult& r);
+
+/// Writes `in` (a materials + pairs TOML file) to `out` with the rolling
+/// friction of pair (a, b) set to mu_r and a header naming the calibration.
+void writeCalibratedParams(const std::filesystem::path& in, const std::filesystem::path& out, const std::string& a,
+                           const std::string& b, double mu_r, const std::string& note);
+
+/// Angle versus mu_r (replicates, means with sd bars, the fit, the measured
+/// band and the calibrated value with its interval) as an SVG figure.
+void writeCalibrationSvg(const std::filesystem::path& file, const CalibrationConfig& cfg, const CalibrationResult& r);
+
+}  // namespace seeddem::metering

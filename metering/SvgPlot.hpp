@@ -1,0 +1,49 @@
+#pragma once
+// Minimal x-y chart writer (SVG 1.1, no dependencies): lines, markers with
+// optional vertical error bars, horizontal and vertical bands, axes with
+// "nice" ticks, labels and a legend. Used for the calibration figure (paper
+// Fig. 10) and the repose flow series (Figs. 13-14).
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace seeddem::metering {
+
+struct SvgSeries {
+  enum class Style { Line, Markers, LineMarkers } style = Style::Line;
+  std::string label;             ///< legend entry; empty = none
+  std::string color = "#1f77b4";
+  std::vector<double> x, y;
+  std::vector<double> y_err;     ///< optional symmetric error bars (same size as y)
+  double width = 1.5;            ///< line width / marker radius [px]
+  bool dashed = false;
+};
+
+struct SvgBand {
+  bool horizontal = true;        ///< y range across the chart; else an x range
+  double from = 0.0, to = 0.0;
+  double line = 0.0;             ///< a centre line inside the band
+  bool has_line = false;
+  std::string color = "#cccccc";
+  std::string label;
+};
+
+struct SvgChart {
+  std::string title, x_label, y_label;
+  std::vector<SvgSeries> series;
+  std::vector<SvgBand> bands;
+  int width = 720, height = 480;  ///< [px]
+  /// Axis ranges; unset (lo >= hi) = from the data with 5 % margins.
+  double x_min = 0.0, x_max = 0.0, y_min = 0.0, y_max = 0.0;
+};
+
+/// Renders the chart as SVG text.
+std::string renderSvg(const SvgChart& chart);
+
+/// Writes renderSvg(chart) to file. Throws dem::InputError if it cannot be written.
+void writeSvg(const std::filesystem::path& file, const SvgChart& chart);
+
+/// Tick values covering [lo, hi] with a 1-2-5 step, about `target` of them.
+std::vector<double> niceTicks(double lo, double hi, int target = 6);
+
+}  // namespace seeddem::metering

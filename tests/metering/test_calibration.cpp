@@ -1,0 +1,209 @@
+// Calibration numerics against closed forms (least-squares line, its
+// standard errors, inversion of a line and a parabola), input parsing, the
+// calibrated parameter file, and the synthetic-recovery test: "measure" an
+// angle with the simulator at a known mu_r, calibrate against it, and find
+// the known value inside the reported interval.
+#include "metering/Calibration.hpp"
+#include "metering/Scenario.hpp"
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numeric>
+
+using namespace seeddem;
+using metering::MeasuredAngle;
+
+namespace {
+
+std::filesystem::path tempDir(const std::string& name) {
+  auto d = std::filesystem::temp_directory_path() / ("seeddem_cal_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+}  // namespace
+
+TEST(Calibration, LinearFitMatchesTheClosedFormRegression) {
+  // y = 12 + 900 x + noise; closed-form slope, intercept, residual sd and
+  // the standard error of the fitted mean s sqrt(1/n + (x - xbar)^2 / Sxx).
+  const std::vector<double> x{0.001, 0.001, 0.003, 0.003, 0.005, 0.005, 0.007, 0.007};
+  const std::vector<double> noise{0.3, -0.2, -0.4, 0.1, 0.25, -0.35, 0.05, 0.2};
+  std::vector<double> y;
+  for (size_t i = 0; i < x.size(); ++i) y.push_back(12.0 + 900.0 * x[i] + noise[i]);
+  const double n = static_cast<double>(x.size());
+  const double xb = std::accumulate(x.begin(), x.end(), 0.0) / n, yb = std::accumulate(y.begin(), y.end(), 0.0) / n;
+  double sxx = 0, sxy = 0, syy = 0;
+  for (size_t i = 0; i < x.size(); ++i) {
+    sxx += (x[i] - xb) * (x[i] - xb);
+    sxy += (x[i] - xb) * (y[i] - yb);
+    syy += (y[i] - yb) * (y[i] - yb);
+  }
+  const double b1 = sxy / sxx, b0 = yb - b1 * xb;
+  double ssr = 0;
+  for (size_t i = 0; i < x.size(); ++i) ssr += std::pow(y[i] - b0 - b1 * x[i], 2);
+  const double s = std::sqrt(ssr / (n - 2));
+  const auto f = metering::fitPolynomial(x, y, 1);
+  EXPECT_NEAR(f.coef[0], b0, 1e-10);
+  EXPECT_NEAR(f.coef[1], b1, 1e-7);
+  EXPECT_NEAR(f.r2, 1.0 - ssr / syy, 1e-12);
+  EXPECT_NEAR(f.residual_sd, s, 1e-12);
+  EXPECT_EQ(f.dof, 6);
+  for (double q : {0.0, 0.004, 0.01})
+    EXPECT_NEAR(f.standardError(q), s * std::sqrt(1.0 / n + (q - xb) * (q - xb) / sxx), 1e-10) << q;
+  EXPECT_NEAR(f.slope(0.004), b1, 1e-7);
+
+  // Inversion: mu = (theta - b0) / b1, interval theta -/+ k u with
+  // u^2 = (sd / sqrt(n_m))^2 + se_fit(mu)^2 mapped through the line.
+  MeasuredAngle m;
+  m.mean = 15.5;
+  m.sd = 0.6;
+  m.n = 5;
+  const auto inv = metering::invertFit(f, 0.001, 0.007, m, 2.0);
+  const double mu = (15.5 - b0) / b1;
+  EXPECT_NEAR(inv.mu_r, mu, 1e-9);
+  const double u = std::sqrt(0.36 / 5 + std::pow(f.standardError(inv.mu_r), 2));
+  EXPECT_NEAR(inv.angle_uncertainty, u, 1e-9);
+  EXPECT_NEAR(inv.low, mu - 2.0 * u / b1, 1e-9);
+  EXPECT_NEAR(inv.high, mu + 2.0 * u / b1, 1e-9);
+  EXPECT_FALSE(inv.extrapolated);
+}
+
+TEST(Calibration, QuadraticFitAndInversionAreExactOnAParabola) {
+  // angle = 20 + 200 mu - 1000 mu^2 is increasing on [0, 0.1); exact data.
+  std::vector<double> x, y;
+  for (double q : {0.01, 0.03, 0.05, 0.07})
+    for (int r = 0; r < 2; ++r) x.push_back(q), y.push_back(20 + 200 * q - 1000 * q * q);
+  const auto f = metering::fitPolynomial(x, y, 2);
+  EXPECT_NEAR(f.coef[0], 20.0, 1e-9);
+  EXPECT_NEAR(f.coef[1], 200.0, 1e-6);
+  EXPECT_NEAR(f.coef[2], -1000.0, 1e-4);
+  EXPECT_NEAR(f.r2, 1.0, 1e-12);
+  MeasuredAngle m;
+  m.mean = 27.0;
+  m.sd = 0.0;
+  const auto inv = metering::invertFit(f, 0.01, 0.07, m);
+  // 1000 mu^2 - 200 mu + 7 = 0, smaller root.
+  EXPECT_NEAR(inv.mu_r, (200 - std::sqrt(200.0 * 200 - 4 * 1000 * 7)) / 2000, 1e-9);
+  EXPECT_NEAR(inv.low, inv.mu_r, 1e-9);  // no scatter anywhere: a point
+  EXPECT_NEAR(inv.high, inv.mu_r, 1e-9);
+}
+
+TEST(Calibration, InversionRefusesAnAngleTheFitDoesNotReachOrAFlatFit) {
+  const auto f = metering::fitPolynomial({0.0, 0.0, 1.0, 1.0}, {20.0, 20.2, 21.0, 21.2}, 1);
+  MeasuredAngle m;
+  m.mean = 40.0;
+  EXPECT_THROW(metering::invertFit(f, 0.0, 1.0, m), dem::InputError);
+  // Beyond the sweep but within one range width: solved and flagged.
+  m.mean = 21.6;
+  const auto inv = metering::invertFit(f, 0.0, 1.0, m);
+  EXPECT_NEAR(inv.mu_r, 1.5, 1e-9);
+  EXPECT_TRUE(inv.extrapolated);
+  EXPECT_THROW(metering::fitPolynomial({0.1, 0.1, 0.1}, {1, 2, 3}, 1), dem::InputError);  // one distinct x
+  EXPECT_THROW(metering::fitPolynomial({0.1, 0.2}, {1, 2}, 1), dem::InputError);          // no dof
+}
+
+TEST(Calibration, ParsesMeasuredAnglesAndSweeps) {
+  const auto t = metering::parseMeasuredAngle("table2:horse-tooth");
+  EXPECT_EQ(t.n, 5);
+  EXPECT_NEAR(t.mean, 25.34, 1e-12);  // Table 2 prints 25.3
+  // Sample sd (n - 1) = sqrt(1.892 / 4); Table 2 prints 0.62, the population sd sqrt(1.892 / 5) = 0.615.
+  EXPECT_NEAR(t.sd, std::sqrt(1.892 / 4.0), 1e-9);
+  const auto l = metering::parseMeasuredAngle("22.0, 22.7,21.9");
+  EXPECT_EQ(l.n, 3);
+  EXPECT_NEAR(l.mean, 22.2, 1e-12);
+  const auto p = metering::parseMeasuredAngle("23.5+-0.62/5");
+  EXPECT_EQ(p.n, 5);
+  EXPECT_NEAR(p.standardError(), 0.62 / std::sqrt(5.0), 1e-12);
+  EXPECT_EQ(metering::parseMeasuredAngle("23.5+-0.62").n, 1);
+  for (const char* bad : {"", "abc", "23.5+-x", "table2:oblate", "95", "23+-1/0", "23+-1/2.5", "1,"})
+    EXPECT_THROW(metering::parseMeasuredAngle(bad), dem::InputError) << bad;
+  EXPECT_EQ(metering::parseSweep("0.001,0.003,0.005"), (std::vector<double>{0.001, 0.003, 0.005}));
+  const auto r = metering::parseSweep("0.01:0.07:4");
+  ASSERT_EQ(r.size(), 4u);
+  EXPECT_NEAR(r[1], 0.03, 1e-15);
+  EXPECT_NEAR(r[3], 0.07, 1e-15);
+  for (const char* bad : {"0.01:0.07", "a,b", "0.01:0.07:1", "-0.1,0.2", "0.1,,0.2"})
+    EXPECT_THROW(metering::parseSweep(bad), dem::InputError) << bad;
+}
+
+TEST(Calibration, WritesAParameterFileThatReadsBackWithTheNewValueOnly) {
+  const auto d = tempDir("params");
+  const auto src = std::filesystem::path(SEEDDEM_SOURCE_DIR) / "metering/params/paper.toml";
+  const auto out = d / "cal.toml";
+  metering::writeCalibratedParams(src, out, "prism", "spherical", 0.0123, "test");
+  const auto a = metering::loadMaterials(src), b = metering::loadMaterials(out);
+  for (int i = 0; i < a.size(); ++i)
+    for (int j = i; j < a.size(); ++j) {
+      if (!a.hasPair(i, j)) continue;
+      const bool target = (a.material(i).name == "prism" && a.material(j).name == "spherical") ||
+                          (a.material(j).name == "prism" && a.material(i).name == "spherical");
+      const double mb = b.pair(b.index(a.material(i).name), b.index(a.material(j).name)).params.rolling_friction;
+      EXPECT_DOUBLE_EQ(mb, target ? 0.0123 : a.pair(i, j).params.rolling_friction);
+    }
+  EXPECT_THROW(metering::writeCalibratedParams(src, d / "x.toml", "prism", "oblate", 0.01, ""), dem::InputError);
+  std::filesystem::remove_all(d);
+}
+
+// Synthetic recovery at small scale (200 spherical seeds, reduced stiffness,
+// low fill, fast lift: a test of the calibration machinery, not of the
+// physics). "Measurements": three runs at mu_r = 0.22 with seeds the sweep
+// does not use. The known value must lie inside the reported interval and
+// the interval must be no wider than +-30 % of the calibrated value.
+TEST(CalibrationSlow, RecoversAKnownRollingFrictionFromSyntheticMeasurements) {
+  metering::CalibrationConfig c;
+  c.base.shape = "spherical";
+  c.base.seeds = 200;
+  c.base.stiffness_scale = 0.01;
+  c.base.fill_bottom = 0.08;
+  c.base.fill_top = 0.20;
+  c.base.insert_speed = 0.5;
+  c.base.rate = 4000.0;
+  c.base.lift_speed = 0.02;
+  c.base.time_limit = 6.0;
+  c.base.quiet = true;
+  c.mu_r = {0.12, 0.22, 0.32};
+  c.replicates = 2;
+  c.first_seed = 1;
+  c.jobs = 2;
+  c.quiet = true;
+  const double truth = 0.22;
+  // The synthetic measurement, made with the same machinery (one run per seed).
+  metering::CalibrationConfig m = c;
+  m.mu_r = {truth, truth};  // two identical values: runs at the truth only (fit unused)
+  m.replicates = 3;
+  m.first_seed = 101;
+  std::vector<double> angles;
+  for (std::uint64_t s = 101; s <= 103; ++s) {
+    const auto r = metering::runRepose(metering::calibrationRunConfig(m, truth, s));
+    ASSERT_TRUE(r.settled && r.angle_error.empty()) << "seed " << s << ": " << r.angle_error;
+    angles.push_back(r.angle.angle_deg);
+  }
+  std::string list;
+  for (double a : angles) {
+    if (!list.empty()) list += ',';
+    list += std::to_string(a);
+  }
+  c.measured = metering::parseMeasuredAngle(list);
+
+  const auto res = metering::runCalibration(c);
+  for (const auto& r : res.runs) EXPECT_TRUE(r.ok) << "mu_r " << r.mu_r << " seed " << r.seed << ": " << r.error;
+  EXPECT_TRUE(res.increasing) << "the angle should rise with mu_r";
+  ASSERT_TRUE(res.inversion) << res.inversion_error;
+  const auto& inv = *res.inversion;
+  std::printf("synthetic: measured %.2f +- %.2f deg; fit %.2f + %.2f mu (R2 %.3f); mu_r %.4f [%.4f, %.4f]\n",
+              c.measured.mean, c.measured.sd, res.fit.coef[0], res.fit.coef[1], res.fit.r2, inv.mu_r, inv.low,
+              inv.high);
+  EXPECT_LE(inv.low, truth);
+  EXPECT_GE(inv.high, truth);
+  EXPECT_LE(inv.high - inv.mu_r, 0.30 * inv.mu_r);
+  EXPECT_LE(inv.mu_r - inv.low, 0.30 * inv.mu_r);
+  const auto j = nlohmann::json::parse(metering::calibrationJson(c, res));
+  for (const char* k : {"mu_r", "mu_r_low", "mu_r_high", "fit", "sweep"}) EXPECT_TRUE(j.contains(k)) << k;
+  EXPECT_EQ(j["sweep"].size(), 3u);
+}
