@@ -6,6 +6,7 @@
 #include "dem/SeedShapes.hpp"
 #include "metering/SimulationOutput.hpp"
 #include "metering/Scenario.hpp"
+#include "metering/SvgPlot.hpp"
 #include "metering/WallFactory.hpp"
 
 #include <H5Cpp.h>
@@ -15,6 +16,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <numeric>
 
 namespace seeddem::metering {
@@ -113,6 +115,8 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   const std::vector<dem::SeedShape> order = shapeSequence(cfg, rng);
   dem::SimulationConfig sc;
   sc.threads = cfg.threads;
+  if (!(cfg.skin >= 0.0) || !std::isfinite(cfg.skin)) throw InputError("repose: --skin must be >= 0 m");
+  sc.skin = cfg.skin;
   dem::Simulation sim(mt, sc);
   std::vector<int> templates;
   std::vector<std::string> shape_of;
@@ -269,6 +273,7 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
     }
   }
   res.steps = sim.stepCount();
+  res.rebuilds = sim.neighborRebuilds();
   res.spheres = static_cast<int>(sim.spheres().size());
   if (!res.settled && !cfg.quiet)
     spdlog::warn("repose: not at rest within the time limit of {} s (reported as not settled)", cfg.time_limit);
@@ -330,6 +335,8 @@ std::string reposeJson(const ReposeConfig& cfg, const ReposeResult& r) {
   j["stiffness_scale"] = cfg.stiffness_scale;
   j["time_step_s"] = r.time_step;
   j["steps"] = r.steps;
+  j["neighbor_rebuilds"] = r.rebuilds;
+  if (cfg.skin > 0.0) j["skin_m"] = cfg.skin;
   j["wall_time_s"] = r.wall_time;
   j["settled"] = r.settled;
   j["settle_time_s"] = r.settle_time;
@@ -361,7 +368,151 @@ std::string reposeJson(const ReposeConfig& cfg, const ReposeResult& r) {
                  {"median_mm", d[d.size() / 2]}};
   }
   j["radial_distance"] = radial;
+  const RadialProfile prof = radialProfile(r);
+  nlohmann::json rings;
+  std::vector<double> edges_mm;
+  for (double e : prof.edges) edges_mm.push_back(e * 1e3);
+  rings["edges_mm"] = edges_mm;
+  for (size_t s = 0; s < prof.shapes.size(); ++s) {
+    std::vector<double> f;
+    for (size_t k = 0; k + 1 < prof.edges.size(); ++k) f.push_back(prof.fraction(s, k));
+    rings["count"][prof.shapes[s]] = prof.counts[s];
+    rings["fraction"][prof.shapes[s]] = f;
+  }
+  j["radial_profile"] = rings;
   return j.dump(2);
+}
+
+double RadialProfile::fraction(size_t s, size_t k) const {
+  int total = 0;
+  for (const auto& c : counts) total += c[k];
+  return total > 0 ? static_cast<double>(counts[s][k]) / total : 0.0;
+}
+
+RadialProfile radialProfile(const ReposeResult& r, double bin) {
+  RadialProfile p;
+  if (!(bin > 0.0)) throw InputError("radial profile: the ring width must be > 0");
+  double rmax = 0.0;
+  for (double d : r.radial_distance) rmax = std::max(rmax, d);
+  const auto rings = static_cast<size_t>(std::floor(rmax / bin)) + 1;
+  for (size_t k = 0; k <= rings; ++k) p.edges.push_back(bin * static_cast<double>(k));
+  for (const char* s : {"horse-tooth", "prism", "spherical"})
+    if (std::find(r.shapes.begin(), r.shapes.end(), s) != r.shapes.end()) p.shapes.emplace_back(s);
+  p.counts.assign(p.shapes.size(), std::vector<int>(rings, 0));
+  for (size_t b = 0; b < r.radial_distance.size() && b < r.shapes.size(); ++b) {
+    const auto s = static_cast<size_t>(std::find(p.shapes.begin(), p.shapes.end(), r.shapes[b]) - p.shapes.begin());
+    const auto k = std::min(rings - 1, static_cast<size_t>(r.radial_distance[b] / bin));
+    ++p.counts[s][k];
+  }
+  return p;
+}
+
+std::vector<std::string> writeReposeFigures(const std::filesystem::path& dir, const ReposeConfig& cfg,
+                                            const ReposeResult& r) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw InputError(dir.string() + ": cannot create the figure folder: " + ec.message());
+  std::vector<std::string> files;
+  char what_c[160];
+  std::snprintf(what_c, sizeof what_c, "%s, %d seeds, lift %.3g m/s, seed %llu", cfg.shape.c_str(), r.seeds,
+                cfg.lift_speed, static_cast<unsigned long long>(cfg.seed));
+  const std::string what = what_c;
+  auto marks = [&](SvgChart& c) {
+    // Lift start and the end of the run as vertical lines.
+    for (double t : {r.lift_start, r.settled ? r.settle_time : -1.0}) {
+      if (t <= 0.0) continue;
+      SvgBand b;
+      b.horizontal = false;
+      b.from = b.to = b.line = t;
+      b.has_line = true;
+      b.color = "#888888";
+      c.bands.push_back(b);
+    }
+  };
+  {
+    SvgChart c;
+    c.title = "Energies (" + what + ")";
+    c.x_label = "time [s]";
+    c.y_label = "energy [mJ]";
+    SvgSeries pe, ke;
+    pe.label = "potential energy (floor = 0)";
+    ke.label = "kinetic energy";
+    ke.color = "#d62728";
+    for (size_t k = 0; k < r.series.time.size(); ++k) {
+      pe.x.push_back(r.series.time[k]);
+      pe.y.push_back(r.series.potential[k] * 1e3);
+      ke.x.push_back(r.series.time[k]);
+      ke.y.push_back(r.series.kinetic[k] * 1e3);
+    }
+    c.series = {pe, ke};
+    marks(c);
+    files.push_back((dir / "repose_energy.svg").string());
+    writeSvg(files.back(), c);
+  }
+  {
+    SvgChart c;
+    c.title = "Seeds inside the tube and generated (" + what + ")";
+    c.x_label = "time [s]";
+    c.y_label = "seeds";
+    SvgSeries in, gen;
+    in.label = "inside the tube";
+    gen.label = "generated";
+    gen.color = "#2ca02c";
+    gen.dashed = true;
+    for (size_t k = 0; k < r.series.time.size(); ++k) {
+      in.x.push_back(r.series.time[k]);
+      in.y.push_back(r.series.inside[k]);
+      gen.x.push_back(r.series.time[k]);
+      gen.y.push_back(r.series.inserted[k]);
+    }
+    c.series = {in, gen};
+    marks(c);
+    files.push_back((dir / "repose_inside.svg").string());
+    writeSvg(files.back(), c);
+  }
+  {
+    SvgChart c;
+    c.title = "Mean seed speed (" + what + ")";
+    c.x_label = "time [s]";
+    c.y_label = "mean speed [m/s]";
+    SvgSeries v;
+    v.label = "mean speed";
+    for (size_t k = 0; k < r.series.time.size(); ++k) {
+      v.x.push_back(r.series.time[k]);
+      v.y.push_back(r.series.mean_speed[k]);
+    }
+    c.series = {v};
+    marks(c);
+    files.push_back((dir / "repose_speed.svg").string());
+    writeSvg(files.back(), c);
+  }
+  const RadialProfile prof = radialProfile(r);
+  if (prof.shapes.size() > 1) {
+    SvgChart c;
+    c.title = "Shape fractions versus distance from the axis (" + what + ")";
+    c.x_label = "distance from the tube axis [mm] (5 mm rings)";
+    c.y_label = "fraction of the seeds in the ring";
+    const char* colors[3] = {"#1f77b4", "#ff7f0e", "#2ca02c"};
+    for (size_t s = 0; s < prof.shapes.size(); ++s) {
+      SvgSeries e;
+      e.style = SvgSeries::Style::LineMarkers;
+      e.label = prof.shapes[s];
+      e.color = colors[s % 3];
+      for (size_t k = 0; k + 1 < prof.edges.size(); ++k) {
+        int n = 0;
+        for (const auto& cs : prof.counts) n += cs[k];
+        if (n < 5) continue;  // too few seeds in the ring for a fraction
+        e.x.push_back(0.5e3 * (prof.edges[k] + prof.edges[k + 1]));
+        e.y.push_back(prof.fraction(s, k));
+      }
+      c.series.push_back(e);
+    }
+    c.y_min = 0.0;
+    c.y_max = 1.0;
+    files.push_back((dir / "repose_radial.svg").string());
+    writeSvg(files.back(), c);
+  }
+  return files;
 }
 
 }  // namespace seeddem::metering

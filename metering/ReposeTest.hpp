@@ -42,6 +42,8 @@ struct ReposeConfig {
   double stiffness_scale = 1.0;
   std::optional<double> time_step; ///< [s]; default: the recommended step
   int threads = 0;
+  /// Neighbour-list skin [m]; 0 = the solver's default (0.4 x smallest sphere radius).
+  double skin = 0.0;
   double sample_interval = 0.01;   ///< [s] time series sampling
   ReposeAngleOptions angle;        ///< axis and floor are set by the test
   std::string output;              ///< HDF5 file: final state + time series; empty = none
@@ -60,6 +62,7 @@ struct ReposeResult {
   double lift_start = 0.0;    ///< [s]
   double fill_end = 0.0;      ///< [s] last seed generated
   long steps = 0;
+  long rebuilds = 0;          ///< neighbour-list rebuilds
   double time_step = 0.0;
   double wall_time = 0.0;     ///< [s]
   int seeds = 0;
@@ -72,6 +75,23 @@ struct ReposeResult {
 
 /// Runs one repose test. Throws dem::InputError for bad configuration.
 ReposeResult runRepose(const ReposeConfig& cfg);
+
+/// Radial distribution of the seeds in the final pile: counts per shape in
+/// rings of width `bin` [m] around the tube axis.
+struct RadialProfile {
+  std::vector<double> edges;                      ///< ring edges [m], size rings + 1
+  std::vector<std::string> shapes;                ///< shapes present
+  std::vector<std::vector<int>> counts;           ///< [shape][ring]
+  /// Fraction of seeds of shape s in ring k (0 for an empty ring).
+  double fraction(size_t s, size_t k) const;
+};
+RadialProfile radialProfile(const ReposeResult& r, double bin = 0.005);
+
+/// Flow-behaviour figures (paper Figs. 13-14) as SVG in `dir`: energies,
+/// seeds inside the tube and mean speed versus time, and for more than one
+/// shape the shape fractions versus distance from the axis. Returns the files.
+std::vector<std::string> writeReposeFigures(const std::filesystem::path& dir, const ReposeConfig& cfg,
+                                            const ReposeResult& r);
 
 /// Machine-readable summary (issue 4 keys: angle_deg, angle_sd_deg, angles_deg,
 /// pile_height_mm, pile_radius_mm, settled, settle_time_s, seeds, steps, wall_time_s, ...).

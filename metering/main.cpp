@@ -86,8 +86,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   repose->add_option("--time-step", rc.time_step, "time step [s] (default: recommended)");
   repose->add_option("-t,--threads", rc.threads, "OpenMP threads (0 = all cores)");
+  repose->add_option("--skin", rc.skin, "neighbour-list skin [m] (default 0.4 x smallest sphere radius)");
   repose->add_option("--json", json_file, "write the results as JSON");
   repose->add_option("--png-dir", png_dir, "write one side-view PNG per azimuth here");
+  std::string svg_dir;
+  repose->add_option("--svg-dir", svg_dir, "write the flow figures (energies, seeds in the tube, speed, radial mix) here");
   repose->add_option("-o,--output", rc.output, "HDF5 file: final state and time series");
   repose->add_flag("-q,--quiet", rc.quiet, "no progress output");
 
@@ -183,6 +186,8 @@ int main(int argc, char** argv) {
       // Fail on an unwritable JSON path before the run, not after it.
       if (!json_file.empty() && !std::ofstream(json_file)) throw dem::InputError(json_file + ": cannot write the JSON file");
       const auto r = metering::runRepose(rc);
+      if (!svg_dir.empty())
+        for (const auto& f : metering::writeReposeFigures(svg_dir, rc, r)) std::printf("wrote %s\n", f.c_str());
       const std::string js = metering::reposeJson(rc, r);
       if (!json_file.empty()) std::ofstream(json_file) << js << "\n";
       if (r.angle_error.empty())

@@ -3,6 +3,7 @@
 // function of (config, seed) for any thread count, and ends with the tube
 // empty and the pile at rest.
 #include "metering/ReposeTest.hpp"
+#include "dem/Types.hpp"
 
 #include <gtest/gtest.h>
 
@@ -46,4 +47,20 @@ TEST(Repose, SmallRunIsDeterministicAcrossThreadsAndEndsAtRest) {
   const auto j = nlohmann::json::parse(metering::reposeJson(smallConfig(1), a));
   for (const char* k : {"angle_deg", "settled", "settle_time_s", "seeds", "steps", "wall_time_s"})
     EXPECT_TRUE(j.contains(k)) << k;
+}
+
+TEST(Repose, RadialProfileCountsEachShapeInItsRing) {
+  metering::ReposeResult r;
+  r.shapes = {"horse-tooth", "spherical", "spherical", "horse-tooth", "prism"};
+  r.radial_distance = {0.001, 0.004, 0.0051, 0.012, 0.0149};  // rings of 5 mm: 0, 0, 1, 2, 2
+  const auto p = metering::radialProfile(r, 0.005);
+  ASSERT_EQ(p.shapes, (std::vector<std::string>{"horse-tooth", "prism", "spherical"}));
+  ASSERT_EQ(p.edges.size(), 4u);
+  EXPECT_EQ(p.counts[0], (std::vector<int>{1, 0, 1}));
+  EXPECT_EQ(p.counts[1], (std::vector<int>{0, 0, 1}));
+  EXPECT_EQ(p.counts[2], (std::vector<int>{1, 1, 0}));
+  EXPECT_DOUBLE_EQ(p.fraction(2, 0), 0.5);
+  EXPECT_DOUBLE_EQ(p.fraction(2, 1), 1.0);
+  EXPECT_DOUBLE_EQ(p.fraction(0, 2), 0.5);
+  EXPECT_THROW(metering::radialProfile(r, 0.0), dem::InputError);
 }
