@@ -218,6 +218,8 @@ void MeshWall::candidates(const Vec3& center, double radius, Broadphase broadpha
 }
 
 void MeshWall::prepareCandidates(const dem::SphereView& spheres, std::span<const int32_t> list, double margin) {
+  if (spheres.radius.size() != spheres.position.size())
+    throw std::out_of_range("MeshWall::prepareCandidates: positions and radii differ in size");
   CandidateCache& k = cache_;
   k.margin = std::max(0.0, margin);
   k.slot.assign(spheres.position.size(), -1);
@@ -234,7 +236,9 @@ void MeshWall::prepareCandidates(const dem::SphereView& spheres, std::span<const
     if (i < 0 || static_cast<size_t>(i) >= spheres.position.size()) continue;
     const Vec3 c = pose_.applyInverse(spheres.position[static_cast<size_t>(i)]);
     const double r = spheres.radius[static_cast<size_t>(i)];
-    queryCandidates(c, r + k.margin, options_.broadphase, s);
+    // Grown by a relative 1e-12 so that rounding in r + margin and in the
+    // reuse test |c - c0|^2 <= margin^2 cannot drop a boundary triangle.
+    queryCandidates(c, (r + k.margin) * (1.0 + 1e-12), options_.broadphase, s);
     k.slot[static_cast<size_t>(i)] = static_cast<int32_t>(k.center.size());
     k.center.push_back(c);
     k.radius.push_back(r);

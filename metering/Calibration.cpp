@@ -68,7 +68,8 @@ MeasuredAngle parseMeasuredAngle(const std::string& text) {
     std::string rest = t.substr(pm + 2);
     if (const auto slash = rest.find('/'); slash != std::string::npos) {
       const double n = parseNumber(trim(rest.substr(slash + 1)), text);
-      if (n < 1 || n != std::floor(n)) throw InputError("--measured '" + text + "': N after '/' must be a whole number >= 1");
+      if (n < 1 || n > 1e6 || n != std::floor(n))
+        throw InputError("--measured '" + text + "': N after '/' must be a whole number 1..1e6");
       m.n = static_cast<int>(n);
       rest = rest.substr(0, slash);
     }
@@ -88,7 +89,7 @@ MeasuredAngle parseMeasuredAngle(const std::string& text) {
   return m;
 }
 
-std::vector<double> parseSweep(const std::string& text) {
+std::vector<double> parseSweep(const std::string& text, const std::string& option) {
   auto num = [&](const std::string& s) {
     size_t used = 0;
     double v = 0.0;
@@ -98,7 +99,7 @@ std::vector<double> parseSweep(const std::string& text) {
       used = 0;
     }
     if (used == 0 || used != trim(s).size() || !std::isfinite(v))
-      throw InputError("--mu-r '" + text + "': '" + s + "' is not a number (expected a list A,B,C or a range FROM:TO:COUNT)");
+      throw InputError(option + " '" + text + "': '" + s + "' is not a number (expected a list A,B,C or a range FROM:TO:COUNT)");
     return v;
   };
   std::vector<double> out;
@@ -107,16 +108,19 @@ std::vector<double> parseSweep(const std::string& text) {
     std::vector<std::string> parts;
     std::stringstream ss(t);
     for (std::string item; std::getline(ss, item, ':');) parts.push_back(item);
-    if (parts.size() != 3) throw InputError("--mu-r '" + text + "': a range is FROM:TO:COUNT");
+    if (parts.size() != 3) throw InputError(option + " '" + text + "': a range is FROM:TO:COUNT");
     const double a = num(parts[0]), b = num(parts[1]), n = num(parts[2]);
-    if (n < 2 || n > 1000 || n != std::floor(n)) throw InputError("--mu-r '" + text + "': COUNT must be a whole number 2..1000");
+    if (n < 2 || n > 1000 || n != std::floor(n))
+      throw InputError(option + " '" + text + "': COUNT must be a whole number 2..1000");
     for (int k = 0; k < static_cast<int>(n); ++k) out.push_back(a + (b - a) * k / (n - 1));
+    out.back() = b;  // the end exactly, not a rounded sum
   } else {
+    if (!t.empty() && t.back() == ',') throw InputError(option + " '" + text + "': trailing comma");
     std::stringstream ss(t);
     for (std::string item; std::getline(ss, item, ',');) out.push_back(num(item));
   }
   for (double v : out)
-    if (v < 0.0) throw InputError("--mu-r '" + text + "': rolling friction must be >= 0");
+    if (v < 0.0) throw InputError(option + " '" + text + "': rolling friction must be >= 0");
   return out;
 }
 
@@ -234,10 +238,11 @@ Inversion invertFit(const PolyFit& fit, double lo, double hi, const MeasuredAngl
   const int N = 4000;
   const double h = (dhi - dlo) / N;
   double xa = dlo, fa = fit.eval(xa) - measured.mean;
+  if (fa == 0.0) roots.push_back(xa);
   for (int i = 1; i <= N; ++i) {
     const double xb = dlo + h * i, fb = fit.eval(xb) - measured.mean;
-    if (fa == 0.0) roots.push_back(xa);
-    else if ((fa < 0.0) != (fb < 0.0)) roots.push_back(bisect(fit, measured.mean, xa, xb));
+    if (fb == 0.0) roots.push_back(xb);  // a grid point exactly on the target: once
+    else if (fa != 0.0 && (fa < 0.0) != (fb < 0.0)) roots.push_back(bisect(fit, measured.mean, xa, xb));
     xa = xb;
     fa = fb;
   }
@@ -280,11 +285,18 @@ Inversion invertFit(const PolyFit& fit, double lo, double hi, const MeasuredAngl
   const auto right = walkTo(fit, t_right, inv.mu_r, far_hi);
   inv.low = left ? *left : far_lo;
   inv.high = right ? *right : far_hi;
+  inv.low_bounded = left.has_value();
+  inv.high_bounded = right.has_value();
   inv.extrapolated = inv.mu_r < lo || inv.mu_r > hi || inv.low < lo || inv.high > hi || !left || !right;
   return inv;
 }
 
 // --- sweep -------------------------------------------------------------------
+
+std::uint64_t runSeed(const CalibrationConfig& cfg, size_t value_index, int replicate) {
+  return cfg.first_seed + static_cast<std::uint64_t>(value_index) * static_cast<std::uint64_t>(cfg.replicates) +
+         static_cast<std::uint64_t>(replicate);
+}
 
 std::pair<std::string, std::string> calibratedPair(const CalibrationConfig& cfg) {
   if (cfg.pair) return *cfg.pair;
@@ -333,15 +345,22 @@ std::string runKey(const ReposeConfig& c) {
   k["time_step"] = c.time_step ? *c.time_step : 0.0;
   k["mu_r"] = c.mu_r ? *c.mu_r : -1.0;
   for (const auto& [a, b, mu] : c.pair_mu_r) k["pairs"].push_back({a, b, mu});
-  auto content = [](const std::filesystem::path& p) {
+  k["skin"] = c.skin;
+  k["sample_interval"] = c.sample_interval;
+  k["angle"] = {c.angle.azimuths, c.angle.pixel, c.angle.band_low, c.angle.band_high, c.angle.min_points,
+                c.angle.min_height_diameters};
+  // Input files by content (FNV-1a 64 of the bytes).
+  auto digest = [](const std::filesystem::path& p) {
     std::ifstream f(p, std::ios::binary);
-    std::ostringstream s;
-    s << f.rdbuf();
-    return s.str();
+    std::uint64_t h = 1469598103934665603ull;
+    for (char ch; f.get(ch);) h = (h ^ static_cast<unsigned char>(ch)) * 1099511628211ull;
+    char b[24];
+    std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
+    return std::string(b);
   };
   const auto src = std::filesystem::path(SEEDDEM_SOURCE_DIR);
-  k["params"] = content(c.params.empty() ? src / "metering/params/paper.toml" : c.params);
-  k["cylinder"] = content(c.cylinder.empty() ? src / "meshes/repose/cylinder.stl" : c.cylinder).size();
+  k["params"] = digest(c.params.empty() ? src / "metering/params/paper.toml" : c.params);
+  k["cylinder"] = digest(c.cylinder.empty() ? src / "meshes/repose/cylinder.stl" : c.cylinder);
   k["tube_inner_radius"] = c.tube_inner_radius;
   return k.dump();
 }
@@ -349,7 +368,7 @@ std::string runKey(const ReposeConfig& c) {
 std::string runFileName(const CalibrationConfig& cfg, double mu_r, std::uint64_t seed) {
   const auto [a, b] = calibratedPair(cfg);
   char buf[160];
-  std::snprintf(buf, sizeof buf, "%s%s%s_mu%.6g_seed%llu.json", a.c_str(), a == b ? "" : "--",
+  std::snprintf(buf, sizeof buf, "%s%s%s_mu%.10g_seed%llu.json", a.c_str(), a == b ? "" : "--",
                 a == b ? "" : b.c_str(), mu_r, static_cast<unsigned long long>(seed));
   return buf;
 }
@@ -376,9 +395,17 @@ CalibrationRun fromJson(const nlohmann::json& j, double mu_r, std::uint64_t seed
 
 CalibrationResult runCalibration(const CalibrationConfig& cfg,
                                  const std::function<void(int, int, const CalibrationRun&)>& progress) {
-  if (cfg.mu_r.size() < 2) throw InputError("calibrate: --mu-r needs at least two values");
   for (double m : cfg.mu_r)
     if (!(m >= 0.0) || !std::isfinite(m)) throw InputError("calibrate: --mu-r values must be >= 0");
+  {
+    std::vector<double> u(cfg.mu_r);
+    std::sort(u.begin(), u.end());
+    if (std::adjacent_find(u.begin(), u.end()) != u.end())
+      throw InputError("calibrate: --mu-r lists a value twice (use --replicates for repeated runs)");
+    if (static_cast<int>(u.size()) < cfg.degree + 1)
+      throw InputError("calibrate: a " + std::string(cfg.degree == 1 ? "linear" : "quadratic") + " fit needs at least " +
+                       std::to_string(cfg.degree + 1) + " --mu-r values");
+  }
   if (cfg.replicates < 1 || cfg.replicates > 1000) throw InputError("calibrate: --replicates must be 1..1000");
   if (cfg.degree < 1 || cfg.degree > 2) throw InputError("calibrate: --fit must be linear or quadratic");
   if (cfg.pair) {
@@ -389,6 +416,12 @@ CalibrationResult runCalibration(const CalibrationConfig& cfg,
       throw InputError("calibrate: --pair needs two different shapes (use --shape for the intra-shape value)");
   } else {
     (void)calibratedPair(cfg);
+  }
+  {
+    const auto [a, b] = calibratedPair(cfg);
+    for (const auto& [x, y, mu] : cfg.base.pair_mu_r)
+      if ((x == a && y == b) || (x == b && y == a))
+        throw InputError("calibrate: --mu-r-pair fixes " + x + ":" + y + ", the value being calibrated");
   }
   if (!cfg.runs_dir.empty()) {
     std::error_code ec;
@@ -401,8 +434,12 @@ CalibrationResult runCalibration(const CalibrationConfig& cfg,
     std::uint64_t seed;
   };
   std::vector<Job> jobs;
-  for (double m : cfg.mu_r)
-    for (int r = 0; r < cfg.replicates; ++r) jobs.push_back({m, cfg.first_seed + static_cast<std::uint64_t>(r)});
+  // Independent random seeds for every (value, replicate): the fit's
+  // least-squares errors assume independent runs (shared seeds across values
+  // would correlate them and understate the interval).
+  for (size_t k = 0; k < cfg.mu_r.size(); ++k)
+    for (int r = 0; r < cfg.replicates; ++r)
+      jobs.push_back({cfg.mu_r[k], runSeed(cfg, k, r)});
 
   CalibrationResult res;
   res.runs.resize(jobs.size());
@@ -449,7 +486,9 @@ CalibrationResult runCalibration(const CalibrationConfig& cfg,
               f << j.dump(2) << "\n";
               if (!f) throw InputError(tmp.string() + ": cannot write the run record");
             }
-            std::filesystem::rename(tmp, file);
+            std::error_code ec;
+            std::filesystem::rename(tmp, file, ec);
+            if (ec) spdlog::warn("calibrate: could not keep the run record {}: {}", file.string(), ec.message());
           }
           run = fromJson(j, jb.mu, jb.seed);
         }
@@ -465,7 +504,11 @@ CalibrationResult runCalibration(const CalibrationConfig& cfg,
       std::lock_guard<std::mutex> lock(mu);
       res.runs[i] = run;
       const int d = ++done;
-      if (progress) progress(d, static_cast<int>(jobs.size()), run);
+      try {
+        if (progress) progress(d, static_cast<int>(jobs.size()), run);
+      } catch (...) {
+        // progress reporting must not take the calibration down
+      }
     }
   };
   std::vector<std::thread> pool;
@@ -481,8 +524,13 @@ CalibrationResult runCalibration(const CalibrationConfig& cfg,
       x.push_back(r.mu_r);
       y.push_back(r.angle_deg);
     }
-  res.fit = fitPolynomial(x, y, cfg.degree);
-  // Trend of the per-value means (Spearman sign: rises monotonically?).
+  try {
+    res.fit = fitPolynomial(x, y, cfg.degree);
+  } catch (const InputError& e) {
+    res.inversion_error = std::string("no fit: ") + e.what();
+    return res;
+  }
+  // Trend: do the per-value means rise strictly with mu_r?
   std::vector<double> means;
   std::vector<double> mus(cfg.mu_r);
   std::sort(mus.begin(), mus.end());
@@ -546,12 +594,13 @@ std::string calibrationJson(const CalibrationConfig& cfg, const CalibrationResul
       for (double v : angles) s += (v - mean) * (v - mean);
       row["angle_mean_deg"] = mean;
       row["angle_sd_deg"] = angles.size() > 1 ? std::sqrt(s / static_cast<double>(angles.size() - 1)) : 0.0;
-      row["fit_deg"] = r.fit.eval(m);
+      if (!r.fit.coef.empty()) row["fit_deg"] = r.fit.eval(m);
     }
     sweep.push_back(row);
   }
   j["sweep"] = sweep;
-  j["fit"] = {{"degree", r.fit.degree},
+  if (r.fit.coef.empty()) j["fit"] = nullptr;
+  else j["fit"] = {{"degree", r.fit.degree},
               {"coefficients", r.fit.coef},
               {"r2", r.fit.r2},
               {"residual_sd_deg", r.fit.residual_sd},
@@ -560,8 +609,8 @@ std::string calibrationJson(const CalibrationConfig& cfg, const CalibrationResul
   j["angle_rises_with_mu_r"] = r.increasing;
   if (r.inversion) {
     j["mu_r"] = r.inversion->mu_r;
-    j["mu_r_low"] = r.inversion->low;
-    j["mu_r_high"] = r.inversion->high;
+    j["mu_r_low"] = r.inversion->low_bounded ? nlohmann::json(r.inversion->low) : nlohmann::json(nullptr);
+    j["mu_r_high"] = r.inversion->high_bounded ? nlohmann::json(r.inversion->high) : nlohmann::json(nullptr);
     j["angle_uncertainty_deg"] = r.inversion->angle_uncertainty;
     j["coverage_factor"] = r.inversion->coverage;
     j["extrapolated"] = r.inversion->extrapolated;
@@ -614,8 +663,9 @@ void writeCalibratedParams(const std::filesystem::path& in, const std::filesyste
   if (edited == 0)
     throw InputError(in.string() + ": no [[pairs]] entry with materials = [\"" + a + "\", \"" + b +
                      "\"] to calibrate");
+  const auto tmp = std::filesystem::path(out.string() + ".tmp");
   {
-    std::ofstream f(out);
+    std::ofstream f(tmp);
     if (!f) throw InputError(out.string() + ": cannot write the parameter file");
     f << "# Written by `seeddem calibrate repose` from " << in.string() << ".\n";
     std::istringstream ns(note);
@@ -623,11 +673,33 @@ void writeCalibratedParams(const std::filesystem::path& in, const std::filesyste
     for (const auto& l : lines) f << l << "\n";
     if (!f) throw InputError(out.string() + ": write failed");
   }
-  // What we wrote must read back with the new value and nothing else changed.
-  const dem::MaterialTable after = loadMaterials(out);
-  const auto& p = after.pair(after.index(a), after.index(b)).params;
-  if (std::abs(p.rolling_friction - std::stod(value)) > 1e-12 || after.size() != before.size())
-    throw InputError(out.string() + ": the written parameter file does not read back as intended");
+  // What we wrote must read back with the new value and every other pair as
+  // before; only then does it replace `out`.
+  const dem::MaterialTable after = loadMaterials(tmp);
+  bool same = after.size() == before.size();
+  for (int i = 0; same && i < before.size(); ++i)
+    for (int j = i; same && j < before.size(); ++j) {
+      const auto& ni = before.material(i).name;
+      const auto& nj = before.material(j).name;
+      if (!after.find(ni) || !after.find(nj)) {
+        same = false;
+        break;
+      }
+      const int ai = after.index(ni), aj = after.index(nj);
+      if (before.hasPair(i, j) != after.hasPair(ai, aj)) same = false;
+      else if (before.hasPair(i, j)) {
+        const bool target = (ni == a && nj == b) || (ni == b && nj == a);
+        const double want = target ? std::stod(value) : before.pair(i, j).params.rolling_friction;
+        same = std::abs(after.pair(ai, aj).params.rolling_friction - want) <= 1e-15 &&
+               after.pair(ai, aj).params.static_friction == before.pair(i, j).params.static_friction &&
+               after.pair(ai, aj).params.restitution == before.pair(i, j).params.restitution;
+      }
+    }
+  if (!same) {
+    std::filesystem::remove(tmp);
+    throw InputError(out.string() + ": the edited parameter file does not read back as intended (not written)");
+  }
+  std::filesystem::rename(tmp, out);
 }
 
 void writeCalibrationSvg(const std::filesystem::path& file, const CalibrationConfig& cfg, const CalibrationResult& r) {

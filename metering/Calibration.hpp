@@ -43,7 +43,7 @@ MeasuredAngle parseMeasuredAngle(const std::string& text);
 
 /// A list of values "0.001,0.003,0.005", a range "FROM:TO:COUNT" (COUNT
 /// evenly spaced values, ends included) or one number. Throws dem::InputError.
-std::vector<double> parseSweep(const std::string& text);
+std::vector<double> parseSweep(const std::string& text, const std::string& option = "--mu-r");
 
 /// Least-squares polynomial y = c0 + c1 x + ... + c_d x^d.
 struct PolyFit {
@@ -69,6 +69,9 @@ struct Inversion {
   double angle_uncertainty = 0.0;  ///< combined standard uncertainty of the target angle [deg]
   double coverage = 2.0;
   bool extrapolated = false;       ///< some end of the interval lies outside the sweep range
+  /// False if the fit never reaches mean -/+ coverage * u on that side within
+  /// ten sweep widths (the interval is open there; JSON null).
+  bool low_bounded = true, high_bounded = true;
 };
 
 /// Solves fit(mu) = measured.mean on [lo, hi] (extended by one range width on
@@ -84,7 +87,7 @@ struct CalibrationConfig {
   std::optional<std::pair<std::string, std::string>> pair;
   std::vector<double> mu_r;       ///< sweep values
   int replicates = 3;
-  std::uint64_t first_seed = 1;   ///< replicate r uses random seed first_seed + r
+  std::uint64_t first_seed = 1;   ///< run (value k, replicate r) uses seed first_seed + k * replicates + r
   MeasuredAngle measured;
   int degree = 1;                 ///< 1 linear, 2 quadratic
   double coverage = 2.0;
@@ -109,8 +112,12 @@ struct CalibrationResult {
   PolyFit fit;
   std::optional<Inversion> inversion;
   std::string inversion_error;       ///< why there is no inversion
-  bool increasing = false;           ///< mean angle rises over the sweep (Spearman on means)
+  bool increasing = false;           ///< the per-value mean angles rise strictly with mu_r
 };
+
+/// Random seed of run (value index k, replicate r): first_seed + k * replicates + r,
+/// so that no two runs of a sweep share a seed.
+std::uint64_t runSeed(const CalibrationConfig& cfg, size_t value_index, int replicate);
 
 /// Which material pair a calibration sweeps, as names in the parameter file.
 std::pair<std::string, std::string> calibratedPair(const CalibrationConfig& cfg);
@@ -119,7 +126,8 @@ std::pair<std::string, std::string> calibratedPair(const CalibrationConfig& cfg)
 ReposeConfig calibrationRunConfig(const CalibrationConfig& cfg, double mu_r, std::uint64_t seed);
 
 /// Runs (or reuses) every sweep run, fits and inverts. Runs that fail or do
-/// not settle are reported and left out of the fit. `progress` (optional) is
+/// not settle are reported and left out of the fit; if too few remain for a
+/// fit, the result has no fit and inversion_error says why (nothing thrown). `progress` (optional) is
 /// called after each run with (done, total, run).
 CalibrationResult runCalibration(const CalibrationConfig& cfg,
                                  const std::function<void(int, int, const CalibrationRun&)>& progress = {});

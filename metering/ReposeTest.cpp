@@ -393,13 +393,15 @@ RadialProfile radialProfile(const ReposeResult& r, double bin) {
   RadialProfile p;
   if (!(bin > 0.0)) throw InputError("radial profile: the ring width must be > 0");
   double rmax = 0.0;
-  for (double d : r.radial_distance) rmax = std::max(rmax, d);
+  for (double d : r.radial_distance)
+    if (std::isfinite(d)) rmax = std::max(rmax, d);
   const auto rings = static_cast<size_t>(std::floor(rmax / bin)) + 1;
   for (size_t k = 0; k <= rings; ++k) p.edges.push_back(bin * static_cast<double>(k));
   for (const char* s : {"horse-tooth", "prism", "spherical"})
     if (std::find(r.shapes.begin(), r.shapes.end(), s) != r.shapes.end()) p.shapes.emplace_back(s);
   p.counts.assign(p.shapes.size(), std::vector<int>(rings, 0));
   for (size_t b = 0; b < r.radial_distance.size() && b < r.shapes.size(); ++b) {
+    if (!std::isfinite(r.radial_distance[b]) || r.radial_distance[b] < 0.0) continue;
     const auto s = static_cast<size_t>(std::find(p.shapes.begin(), p.shapes.end(), r.shapes[b]) - p.shapes.begin());
     const auto k = std::min(rings - 1, static_cast<size_t>(r.radial_distance[b] / bin));
     ++p.counts[s][k];

@@ -54,7 +54,9 @@ std::vector<double> niceTicks(double lo, double hi, int target) {
       step = m * mag;
       break;
     }
-  for (double v = std::ceil(lo / step - 1e-9) * step; v <= hi + 1e-9 * step; v += step) t.push_back(v);
+  const double k0 = std::ceil(lo / step - 1e-9), k1 = std::floor(hi / step + 1e-9);
+  if (!(k1 - k0 < 1000.0)) return t;  // degenerate range for the magnitude: no ticks
+  for (double k = k0; k <= k1; k += 1.0) t.push_back(k * step);
   return t;
 }
 

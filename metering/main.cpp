@@ -20,6 +20,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 
@@ -34,11 +35,20 @@ std::vector<std::tuple<std::string, std::string, double>> parsePairOverrides(con
     const auto colon = p.find(':'), eq = p.find('=');
     if (colon == std::string::npos || eq == std::string::npos || eq < colon)
       throw dem::InputError("--mu-r-pair '" + p + "': expected SHAPE:SHAPE=VALUE");
-    const auto v = metering::parseSweep(p.substr(eq + 1));
+    const auto v = metering::parseSweep(p.substr(eq + 1), "--mu-r-pair");
     if (v.size() != 1) throw dem::InputError("--mu-r-pair '" + p + "': expected one value");
     out.emplace_back(p.substr(0, colon), p.substr(colon + 1, eq - colon - 1), v.front());
   }
   return out;
+}
+
+/// Fails early on an output file that cannot be written, without leaving an
+/// empty file behind.
+void checkWritable(const std::string& f) {
+  if (f.empty()) return;
+  const bool existed = std::filesystem::exists(f);
+  if (!std::ofstream(f, std::ios::app)) throw dem::InputError(f + ": cannot write this file");
+  if (!existed) std::filesystem::remove(f);
 }
 
 }  // namespace
@@ -183,13 +193,18 @@ int main(int argc, char** argv) {
       if (mu_r >= 0.0) rc.mu_r = mu_r;
       rc.pair_mu_r = parsePairOverrides(pair_mu);
       rc.angle.png_dir = png_dir;
-      // Fail on an unwritable JSON path before the run, not after it.
-      if (!json_file.empty() && !std::ofstream(json_file)) throw dem::InputError(json_file + ": cannot write the JSON file");
+      // Fail on unwritable outputs before the run, not after it.
+      checkWritable(json_file);
+      if (!svg_dir.empty()) {
+        std::error_code ec;
+        std::filesystem::create_directories(svg_dir, ec);
+        if (ec) throw dem::InputError(svg_dir + ": cannot create the figure folder: " + ec.message());
+      }
       const auto r = metering::runRepose(rc);
-      if (!svg_dir.empty())
-        for (const auto& f : metering::writeReposeFigures(svg_dir, rc, r)) std::printf("wrote %s\n", f.c_str());
       const std::string js = metering::reposeJson(rc, r);
       if (!json_file.empty()) std::ofstream(json_file) << js << "\n";
+      if (!svg_dir.empty())
+        for (const auto& f : metering::writeReposeFigures(svg_dir, rc, r)) std::printf("wrote %s\n", f.c_str());
       if (r.angle_error.empty())
         std::printf("angle of repose %.2f deg (sd %.2f over %zu sides), pile height %.1f mm, base radius %.1f mm; %s at "
                     "t = %.3f s; %ld steps in %.1f s wall\n",
@@ -211,9 +226,16 @@ int main(int argc, char** argv) {
       }
       cc.base.pair_mu_r = parsePairOverrides(cal_pair_mu);
       cc.runs_dir = cal_runs;
-      for (const auto& f : {cal_json, cal_params_out, cal_svg})
-        if (!f.empty() && !std::ofstream(f, std::ios::app)) throw dem::InputError(f + ": cannot write this file");
+      for (const auto& f : {cal_json, cal_params_out, cal_svg}) checkWritable(f);
       const auto [pa, pb] = metering::calibratedPair(cc);
+      {
+        // The calibrated pair must exist in the parameter file before hours of runs.
+        const auto mt = metering::loadMaterials(cc.base.params.empty()
+                                                    ? std::filesystem::path(SEEDDEM_SOURCE_DIR) / "metering/params/paper.toml"
+                                                    : cc.base.params);
+        if (!mt.find(pa) || !mt.find(pb) || !mt.hasPair(mt.index(pa), mt.index(pb)))
+          throw dem::InputError("calibrate: the parameter file has no pair " + pa + ":" + pb);
+      }
       const auto t0 = std::chrono::steady_clock::now();
       const auto res = metering::runCalibration(cc, [&](int done, int total, const metering::CalibrationRun& r) {
         if (cc.quiet) return;
@@ -227,6 +249,10 @@ int main(int argc, char** argv) {
       });
       const std::string js = metering::calibrationJson(cc, res);
       if (!cal_json.empty()) std::ofstream(cal_json) << js << "\n";
+      if (res.fit.coef.empty()) {
+        std::fprintf(stderr, "error: %s\n", res.inversion_error.c_str());
+        return 3;
+      }
       if (!cal_svg.empty()) metering::writeCalibrationSvg(cal_svg, cc, res);
       std::printf("fit: angle = %.4g + %.4g mu_r%s, R^2 = %.3f, residual sd %.2f deg (%d dof)\n", res.fit.coef[0],
                   res.fit.coef[1],
@@ -237,9 +263,10 @@ int main(int argc, char** argv) {
         return 3;
       }
       const auto& inv = *res.inversion;
-      std::printf("calibrated mu_r(%s%s%s) = %.4g, interval [%.4g, %.4g] (k = %.3g, angle uncertainty %.2f deg)%s\n",
-                  pa.c_str(), pa == pb ? "" : "-", pa == pb ? "" : pb.c_str(), inv.mu_r, inv.low, inv.high,
-                  inv.coverage, inv.angle_uncertainty, inv.extrapolated ? "; EXTRAPOLATED beyond the sweep" : "");
+      std::printf("calibrated mu_r(%s%s%s) = %.4g, interval [%s%.4g, %.4g%s] (k = %.3g, angle uncertainty %.2f deg)%s\n",
+                  pa.c_str(), pa == pb ? "" : "-", pa == pb ? "" : pb.c_str(), inv.mu_r, inv.low_bounded ? "" : "<",
+                  inv.low, inv.high, inv.high_bounded ? "" : "+", inv.coverage, inv.angle_uncertainty,
+                  inv.extrapolated ? "; EXTRAPOLATED beyond the sweep" : "");
       if (!cal_params_out.empty()) {
         char note[256];
         std::snprintf(note, sizeof note, "mu_r(%s, %s) = %.6g, interval [%.6g, %.6g], measured %.3g +- %.3g deg (n = %d)",

@@ -428,3 +428,47 @@ TEST(MeshWall, SetMotionReposesAndContactsForMatchesContacts) {
     EXPECT_EQ(all[i].wall_angular_velocity, Vec3(0, 0, 1.0));
   }
 }
+
+// The candidate cache used directly, outside the solver's guarantees:
+// prepared for 4 000 spheres near the tube wall, then each sphere moved by up
+// to 4 x the margin (most beyond it: those must fall back to the tree) and
+// the tube itself moved and re-posed by a new motion. contactsFor() must
+// equal a fresh brute-force query of every sphere.
+TEST(MeshWall, CandidateCacheIsExactForAnyMovementAndMotionChange) {
+  // Fine triangles (2 mm rings) so that a move past the margin reaches
+  // triangles the prepared set does not hold.
+  sg::MeshWall wall(sg::makeTube(0.025, 0.028, 0.0, 0.2, 96, 100), 0);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  std::vector<Vec3> x;
+  std::vector<double> r;
+  for (int i = 0; i < 4000; ++i) {
+    const double a = 2.0 * std::numbers::pi * U(rng), rho = 0.018 + 0.008 * U(rng);
+    x.emplace_back(rho * std::cos(a), rho * std::sin(a), 0.2 * U(rng));
+    r.push_back(0.002 + 0.003 * U(rng));
+  }
+  std::vector<int32_t> list(x.size());
+  for (size_t i = 0; i < x.size(); ++i) list[i] = static_cast<int32_t>(i);
+  const double margin = 0.0004;
+  wall.setTime(0.0);
+  wall.prepareCandidates(SphereView{x, r}, list, margin);
+  for (auto& p : x) {
+    Vec3 d(U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.5);
+    p += d.normalized() * (4.0 * margin * U(rng));
+  }
+  for (int pass = 0; pass < 2; ++pass) {
+    if (pass == 1) {  // the tube starts lifting: spheres move relative to it
+      Motion lift;
+      lift.velocity = Vec3(0, 0, 0.01);
+      lift.translation_start = 0.0;
+      wall.setMotion(lift);
+      wall.setTime(0.08);  // 0.8 mm
+    }
+    std::vector<WallContact> cached, fresh;
+    wall.contactsFor(SphereView{x, r}, list, cached);
+    wall.contacts(SphereView{x, r}, 0, static_cast<int32_t>(x.size()), fresh, sg::Broadphase::BruteForce);
+    ASSERT_EQ(cached.size(), fresh.size()) << "pass " << pass;
+    EXPECT_GT(fresh.size(), 500u);
+    for (size_t i = 0; i < fresh.size(); ++i) EXPECT_TRUE(sg::test::sameContact(cached[i], fresh[i])) << i;
+  }
+}

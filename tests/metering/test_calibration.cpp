@@ -6,6 +6,8 @@
 #include "metering/Calibration.hpp"
 #include "metering/Scenario.hpp"
 
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -67,7 +69,8 @@ TEST(Calibration, LinearFitMatchesTheClosedFormRegression) {
   const auto inv = metering::invertFit(f, 0.001, 0.007, m, 2.0);
   const double mu = (15.5 - b0) / b1;
   EXPECT_NEAR(inv.mu_r, mu, 1e-9);
-  const double u = std::sqrt(0.36 / 5 + std::pow(f.standardError(inv.mu_r), 2));
+  const double se_fit = s * std::sqrt(1.0 / n + (mu - xb) * (mu - xb) / sxx);  // closed form at mu
+  const double u = std::sqrt(0.36 / 5 + se_fit * se_fit);
   EXPECT_NEAR(inv.angle_uncertainty, u, 1e-9);
   EXPECT_NEAR(inv.low, mu - 2.0 * u / b1, 1e-9);
   EXPECT_NEAR(inv.high, mu + 2.0 * u / b1, 1e-9);
@@ -94,7 +97,25 @@ TEST(Calibration, QuadraticFitAndInversionAreExactOnAParabola) {
   EXPECT_NEAR(inv.high, inv.mu_r, 1e-9);
 }
 
-TEST(Calibration, InversionRefusesAnAngleTheFitDoesNotReachOrAFlatFit) {
+TEST(Calibration, InversionRefusesATurningFitAndCountsAGridRootOnce) {
+  // 20 + 200 mu - 2000 mu^2 peaks at mu = 0.05 inside the sweep: 24 deg has two solutions.
+  std::vector<double> x, y;
+  for (double q : {0.01, 0.03, 0.05, 0.07, 0.09}) x.push_back(q), y.push_back(20 + 200 * q - 2000 * q * q);
+  MeasuredAngle m;
+  m.mean = 24.0;
+  EXPECT_THROW(metering::invertFit(metering::fitPolynomial(x, y, 2), 0.01, 0.09, m), dem::InputError);
+  // angle = mu exactly, target on a grid point of the root scan: one root, no error.
+  metering::PolyFit line;
+  line.degree = 1;
+  line.coef = {0.0, 1.0};
+  line.covariance = Eigen::MatrixXd::Zero(2, 2);
+  m.mean = 1.0;
+  const auto inv = metering::invertFit(line, 0.0, 1.0, m);
+  EXPECT_DOUBLE_EQ(inv.mu_r, 1.0);
+  EXPECT_TRUE(inv.low_bounded && inv.high_bounded);
+}
+
+TEST(Calibration, InversionRefusesAnAngleTheFitDoesNotReach) {
   const auto f = metering::fitPolynomial({0.0, 0.0, 1.0, 1.0}, {20.0, 20.2, 21.0, 21.2}, 1);
   MeasuredAngle m;
   m.mean = 40.0;
@@ -128,7 +149,7 @@ TEST(Calibration, ParsesMeasuredAnglesAndSweeps) {
   ASSERT_EQ(r.size(), 4u);
   EXPECT_NEAR(r[1], 0.03, 1e-15);
   EXPECT_NEAR(r[3], 0.07, 1e-15);
-  for (const char* bad : {"0.01:0.07", "a,b", "0.01:0.07:1", "-0.1,0.2", "0.1,,0.2"})
+  for (const char* bad : {"0.01:0.07", "a,b", "0.01:0.07:1", "-0.1,0.2", "0.1,,0.2", "0.1,0.2,"})
     EXPECT_THROW(metering::parseSweep(bad), dem::InputError) << bad;
 }
 
@@ -147,6 +168,45 @@ TEST(Calibration, WritesAParameterFileThatReadsBackWithTheNewValueOnly) {
       EXPECT_DOUBLE_EQ(mb, target ? 0.0123 : a.pair(i, j).params.rolling_friction);
     }
   EXPECT_THROW(metering::writeCalibratedParams(src, d / "x.toml", "prism", "oblate", 0.01, ""), dem::InputError);
+  std::filesystem::remove_all(d);
+}
+
+// Resume: a second calibration with the same settings reuses every run
+// from the runs folder; a changed setting runs again. Two runs cannot carry
+// a line with its errors: the result says so instead of throwing.
+TEST(Calibration, ResumesFromTheRunsFolderAndReportsAMissingFit) {
+  const auto d = tempDir("resume");
+  metering::CalibrationConfig c;
+  c.base.shape = "spherical";
+  c.base.seeds = 40;
+  c.base.stiffness_scale = 0.05;
+  c.base.lift_speed = 0.1;
+  c.base.fill_bottom = 0.10;
+  c.base.fill_top = 0.20;
+  c.base.time_limit = 3.0;
+  c.mu_r = {0.1, 0.3};
+  c.replicates = 1;
+  c.jobs = 1;
+  c.base.threads = 1;
+  c.runs_dir = d;
+  c.measured = metering::parseMeasuredAngle("20+-1");
+  const auto a = metering::runCalibration(c);
+  ASSERT_EQ(a.runs.size(), 2u);
+  EXPECT_NE(a.runs[0].seed, a.runs[1].seed) << "every run its own random seed";
+  for (const auto& r : a.runs) EXPECT_FALSE(r.reused);
+  EXPECT_TRUE(a.fit.coef.empty());
+  EXPECT_EQ(a.inversion_error.rfind("no fit", 0), 0u) << a.inversion_error;
+  const auto b = metering::runCalibration(c);
+  for (size_t k = 0; k < 2; ++k) {
+    EXPECT_TRUE(b.runs[k].reused);
+    EXPECT_EQ(b.runs[k].angle_deg, a.runs[k].angle_deg);
+    EXPECT_EQ(b.runs[k].error, a.runs[k].error);
+  }
+  c.base.lift_speed = 0.12;  // a different test: nothing may be reused
+  const auto e = metering::runCalibration(c);
+  for (const auto& r : e.runs) EXPECT_FALSE(r.reused);
+  c.mu_r = {0.1, 0.1};
+  EXPECT_THROW(metering::runCalibration(c), dem::InputError);
   std::filesystem::remove_all(d);
 }
 
