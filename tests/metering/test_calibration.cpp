@@ -210,7 +210,7 @@ TEST(Calibration, ResumesFromTheRunsFolderAndReportsAMissingFit) {
   std::filesystem::remove_all(d);
 }
 
-// Synthetic recovery at small scale (200 spherical seeds, reduced stiffness,
+// Synthetic recovery at small scale (300 spherical seeds, reduced stiffness,
 // low fill, fast lift: a test of the calibration machinery, not of the
 // physics). "Measurements": three runs at mu_r = 0.22 with seeds the sweep
 // does not use. The known value must lie inside the reported interval and
@@ -218,10 +218,10 @@ TEST(Calibration, ResumesFromTheRunsFolderAndReportsAMissingFit) {
 TEST(CalibrationSlow, RecoversAKnownRollingFrictionFromSyntheticMeasurements) {
   metering::CalibrationConfig c;
   c.base.shape = "spherical";
-  c.base.seeds = 200;
+  c.base.seeds = 300;
   c.base.stiffness_scale = 0.01;
   c.base.fill_bottom = 0.08;
-  c.base.fill_top = 0.20;
+  c.base.fill_top = 0.25;
   c.base.insert_speed = 0.5;
   c.base.rate = 4000.0;
   c.base.lift_speed = 0.02;
