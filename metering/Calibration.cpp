@@ -18,6 +18,7 @@
 #include <regex>
 #include <sstream>
 #include <thread>
+#include <tuple>
 
 namespace seeddem::metering {
 namespace {
@@ -42,6 +43,31 @@ double parseNumber(const std::string& s, const std::string& whole) {
 std::string trim(const std::string& s) {
   const auto a = s.find_first_not_of(" \t"), b = s.find_last_not_of(" \t");
   return a == std::string::npos ? std::string() : s.substr(a, b - a + 1);
+}
+
+/// Mean and sample sd (n - 1; 0 for fewer than two values).
+std::pair<double, double> meanSd(const std::vector<double>& v) {
+  if (v.empty()) return {0.0, 0.0};
+  const double n = static_cast<double>(v.size());
+  const double mean = std::accumulate(v.begin(), v.end(), 0.0) / n;
+  double s = 0.0;
+  for (double x : v) s += (x - mean) * (x - mean);
+  return {mean, v.size() > 1 ? std::sqrt(s / (n - 1.0)) : 0.0};
+}
+
+/// The sweep values in ascending order.
+std::vector<double> sortedValues(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  v.erase(std::unique(v.begin(), v.end()), v.end());
+  return v;
+}
+
+/// Angles of the valid runs at one sweep value.
+std::vector<double> validAngles(const std::vector<CalibrationRun>& runs, double mu) {
+  std::vector<double> a;
+  for (const auto& r : runs)
+    if (r.ok && r.mu_r == mu) a.push_back(r.angle_deg);
+  return a;
 }
 
 }  // namespace
@@ -80,10 +106,7 @@ MeasuredAngle parseMeasuredAngle(const std::string& text) {
   }
   if (!m.values.empty()) {
     m.n = static_cast<int>(m.values.size());
-    m.mean = std::accumulate(m.values.begin(), m.values.end(), 0.0) / m.n;
-    double s = 0.0;
-    for (double v : m.values) s += (v - m.mean) * (v - m.mean);
-    m.sd = std::sqrt(s / (m.n - 1));
+    std::tie(m.mean, m.sd) = meanSd(m.values);
   }
   if (!(m.mean > 0.0 && m.mean < 90.0)) throw InputError("--measured '" + text + "': the angle must lie in (0, 90) deg");
   return m;
@@ -532,16 +555,9 @@ CalibrationResult runCalibration(const CalibrationConfig& cfg,
   }
   // Trend: do the per-value means rise strictly with mu_r?
   std::vector<double> means;
-  std::vector<double> mus(cfg.mu_r);
-  std::sort(mus.begin(), mus.end());
-  mus.erase(std::unique(mus.begin(), mus.end()), mus.end());
-  for (double m : mus) {
-    double s = 0.0;
-    int n = 0;
-    for (const auto& r : res.runs)
-      if (r.ok && r.mu_r == m) s += r.angle_deg, ++n;
-    if (n) means.push_back(s / n);
-  }
+  const std::vector<double> mus = sortedValues(cfg.mu_r);
+  for (double m : mus)
+    if (const auto a = validAngles(res.runs, m); !a.empty()) means.push_back(meanSd(a).first);
   res.increasing = means.size() >= 2;
   for (size_t k = 1; k < means.size(); ++k) res.increasing = res.increasing && means[k] > means[k - 1];
   try {
@@ -566,11 +582,7 @@ std::string calibrationJson(const CalibrationConfig& cfg, const CalibrationResul
                    {"n", cfg.measured.n},
                    {"values_deg", cfg.measured.values}};
   nlohmann::json sweep = nlohmann::json::array();
-  std::vector<double> mus(cfg.mu_r);
-  std::sort(mus.begin(), mus.end());
-  mus.erase(std::unique(mus.begin(), mus.end()), mus.end());
-  for (double m : mus) {
-    std::vector<double> angles;
+  for (double m : sortedValues(cfg.mu_r)) {
     nlohmann::json runs = nlohmann::json::array();
     for (const auto& run : r.runs) {
       if (run.mu_r != m) continue;
@@ -580,20 +592,18 @@ std::string calibrationJson(const CalibrationConfig& cfg, const CalibrationResul
         e["angle_deg"] = run.angle_deg;
         e["angle_sd_deg"] = run.angle_sd_deg;
         e["pile_height_mm"] = run.pile_height_mm;
-        angles.push_back(run.angle_deg);
       } else {
         e["angle_deg"] = nullptr;
         e["error"] = run.error;
       }
       runs.push_back(e);
     }
+    const std::vector<double> angles = validAngles(r.runs, m);
     nlohmann::json row{{"mu_r", m}, {"runs", runs}, {"valid", angles.size()}};
     if (!angles.empty()) {
-      const double mean = std::accumulate(angles.begin(), angles.end(), 0.0) / static_cast<double>(angles.size());
-      double s = 0.0;
-      for (double v : angles) s += (v - mean) * (v - mean);
+      const auto [mean, sd] = meanSd(angles);
       row["angle_mean_deg"] = mean;
-      row["angle_sd_deg"] = angles.size() > 1 ? std::sqrt(s / static_cast<double>(angles.size() - 1)) : 0.0;
+      row["angle_sd_deg"] = sd;
       if (!r.fit.coef.empty()) row["fit_deg"] = r.fit.eval(m);
     }
     sweep.push_back(row);
@@ -719,24 +729,18 @@ void writeCalibrationSvg(const std::filesystem::path& file, const CalibrationCon
   means.label = "mean +- sd";
   means.color = "#1f77b4";
   means.width = 2.0;
-  std::vector<double> mus(cfg.mu_r);
-  std::sort(mus.begin(), mus.end());
-  mus.erase(std::unique(mus.begin(), mus.end()), mus.end());
+  const std::vector<double> mus = sortedValues(cfg.mu_r);
   for (double m : mus) {
-    std::vector<double> v;
-    for (const auto& run : r.runs)
-      if (run.ok && run.mu_r == m) {
-        reps.x.push_back(m);
-        reps.y.push_back(run.angle_deg);
-        v.push_back(run.angle_deg);
-      }
+    const std::vector<double> v = validAngles(r.runs, m);
     if (v.empty()) continue;
-    const double mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
-    double s = 0.0;
-    for (double e : v) s += (e - mean) * (e - mean);
+    for (double a : v) {
+      reps.x.push_back(m);
+      reps.y.push_back(a);
+    }
+    const auto [mean, sd] = meanSd(v);
     means.x.push_back(m);
     means.y.push_back(mean);
-    means.y_err.push_back(v.size() > 1 ? std::sqrt(s / static_cast<double>(v.size() - 1)) : 0.0);
+    means.y_err.push_back(sd);
   }
   SvgSeries fit;
   fit.label = r.fit.degree == 1 ? "linear fit" : "quadratic fit";

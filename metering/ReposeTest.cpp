@@ -431,68 +431,41 @@ std::vector<std::string> writeReposeFigures(const std::filesystem::path& dir, co
       c.bands.push_back(b);
     }
   };
-  {
+  // One chart per quantity group, all versus the sampled time.
+  auto series = [&](const char* label, const auto& values, double scale, const char* color, bool dashed) {
+    SvgSeries e;
+    e.label = label;
+    e.color = color;
+    e.dashed = dashed;
+    e.x = r.series.time;
+    for (const auto& v : values) e.y.push_back(scale * static_cast<double>(v));
+    return e;
+  };
+  auto timeChart = [&](const std::string& title, const char* y_label, const char* file, std::vector<SvgSeries> s) {
     SvgChart c;
-    c.title = "Energies (" + what + ")";
+    c.title = title + " (" + what + ")";
     c.x_label = "time [s]";
-    c.y_label = "energy [mJ]";
-    SvgSeries pe, ke;
-    pe.label = "potential energy (floor = 0)";
-    ke.label = "kinetic energy";
-    ke.color = "#d62728";
-    for (size_t k = 0; k < r.series.time.size(); ++k) {
-      pe.x.push_back(r.series.time[k]);
-      pe.y.push_back(r.series.potential[k] * 1e3);
-      ke.x.push_back(r.series.time[k]);
-      ke.y.push_back(r.series.kinetic[k] * 1e3);
-    }
-    c.series = {pe, ke};
+    c.y_label = y_label;
+    c.series = std::move(s);
     marks(c);
-    files.push_back((dir / "repose_energy.svg").string());
+    files.push_back((dir / file).string());
     writeSvg(files.back(), c);
-  }
-  {
-    SvgChart c;
-    c.title = "Seeds inside the tube and generated (" + what + ")";
-    c.x_label = "time [s]";
-    c.y_label = "seeds";
-    SvgSeries in, gen;
-    in.label = "inside the tube";
-    gen.label = "generated";
-    gen.color = "#2ca02c";
-    gen.dashed = true;
-    for (size_t k = 0; k < r.series.time.size(); ++k) {
-      in.x.push_back(r.series.time[k]);
-      in.y.push_back(r.series.inside[k]);
-      gen.x.push_back(r.series.time[k]);
-      gen.y.push_back(r.series.inserted[k]);
-    }
-    c.series = {in, gen};
-    marks(c);
-    files.push_back((dir / "repose_inside.svg").string());
-    writeSvg(files.back(), c);
-  }
-  {
-    SvgChart c;
-    c.title = "Mean seed speed (" + what + ")";
-    c.x_label = "time [s]";
-    c.y_label = "mean speed [m/s]";
-    SvgSeries v;
-    v.label = "mean speed";
-    for (size_t k = 0; k < r.series.time.size(); ++k) {
-      v.x.push_back(r.series.time[k]);
-      v.y.push_back(r.series.mean_speed[k]);
-    }
-    c.series = {v};
-    marks(c);
-    files.push_back((dir / "repose_speed.svg").string());
-    writeSvg(files.back(), c);
-  }
+  };
+  timeChart("Energies", "energy [mJ]", "repose_energy.svg",
+            {series("potential energy (floor = 0)", r.series.potential, 1e3, "#1f77b4", false),
+             series("kinetic energy", r.series.kinetic, 1e3, "#d62728", false)});
+  timeChart("Seeds inside the tube and generated", "seeds", "repose_inside.svg",
+            {series("inside the tube", r.series.inside, 1.0, "#1f77b4", false),
+             series("generated", r.series.inserted, 1.0, "#2ca02c", true)});
+  timeChart("Mean seed speed", "mean speed [m/s]", "repose_speed.svg",
+            {series("mean speed", r.series.mean_speed, 1.0, "#1f77b4", false)});
   const RadialProfile prof = radialProfile(r);
   if (prof.shapes.size() > 1) {
     SvgChart c;
     c.title = "Shape fractions versus distance from the axis (" + what + ")";
-    c.x_label = "distance from the tube axis [mm] (5 mm rings)";
+    char xl[96];
+    std::snprintf(xl, sizeof xl, "distance from the tube axis [mm] (%.3g mm rings)", (prof.edges[1] - prof.edges[0]) * 1e3);
+    c.x_label = xl;
     c.y_label = "fraction of the seeds in the ring";
     const char* colors[3] = {"#1f77b4", "#ff7f0e", "#2ca02c"};
     for (size_t s = 0; s < prof.shapes.size(); ++s) {

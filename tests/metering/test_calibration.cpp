@@ -234,13 +234,9 @@ TEST(CalibrationSlow, RecoversAKnownRollingFrictionFromSyntheticMeasurements) {
   c.quiet = true;
   const double truth = 0.22;
   // The synthetic measurement, made with the same machinery (one run per seed).
-  metering::CalibrationConfig m = c;
-  m.mu_r = {truth, truth};  // two identical values: runs at the truth only (fit unused)
-  m.replicates = 3;
-  m.first_seed = 101;
   std::vector<double> angles;
   for (std::uint64_t s = 101; s <= 103; ++s) {
-    const auto r = metering::runRepose(metering::calibrationRunConfig(m, truth, s));
+    const auto r = metering::runRepose(metering::calibrationRunConfig(c, truth, s));
     ASSERT_TRUE(r.settled && r.angle_error.empty()) << "seed " << s << ": " << r.angle_error;
     angles.push_back(r.angle.angle_deg);
   }
