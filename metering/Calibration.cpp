@@ -540,6 +540,12 @@ CalibrationResult runCalibration(const CalibrationConfig& cfg,
   for (auto& t : pool) t.join();
   if (input_error) std::rethrow_exception(input_error);
 
+  return fitCalibration(cfg, std::move(res.runs));
+}
+
+CalibrationResult fitCalibration(const CalibrationConfig& cfg, std::vector<CalibrationRun> runs) {
+  CalibrationResult res;
+  res.runs = std::move(runs);
   // Fit over every valid replicate value.
   std::vector<double> x, y;
   for (const auto& r : res.runs)
@@ -568,6 +574,133 @@ CalibrationResult runCalibration(const CalibrationConfig& cfg,
   return res;
 }
 
+std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
+                                                const std::vector<std::filesystem::path>& from) {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> files;
+  for (const auto& p : from) {
+    std::error_code ec;
+    if (fs::is_directory(p, ec)) {
+      std::vector<fs::path> in;
+      for (const auto& e : fs::directory_iterator(p, ec))
+        if (e.is_regular_file() && e.path().extension() == ".json") in.push_back(e.path());
+      if (ec) throw InputError(p.string() + ": cannot list the folder: " + ec.message());
+      if (in.empty()) throw InputError(p.string() + ": no .json run records in this folder");
+      std::sort(in.begin(), in.end());
+      files.insert(files.end(), in.begin(), in.end());
+    } else if (fs::is_regular_file(p, ec)) {
+      files.push_back(p);
+    } else {
+      throw InputError(p.string() + ": no such file or folder");
+    }
+  }
+  const auto [pa, pb] = calibratedPair(cfg);
+  const auto canonical = [](const std::string& s) {
+    const auto k = dem::parseSeedShape(s);
+    return k ? std::string(dem::toString(*k)) : s;
+  };
+  // Value the parameter file gives the calibrated pair: what a run made
+  // without --mu-r used (records written before runs stored their mu_r).
+  std::optional<double> file_value;
+  auto paramsValue = [&]() {
+    if (!file_value) {
+      const auto mt = loadMaterials(cfg.base.params.empty()
+                                        ? fs::path(SEEDDEM_SOURCE_DIR) / "metering/params/paper.toml"
+                                        : cfg.base.params);
+      if (!mt.find(pa) || !mt.find(pb) || !mt.hasPair(mt.index(pa), mt.index(pb)))
+        throw InputError("calibrate: the parameter file has no pair " + pa + ":" + pb);
+      file_value = mt.pair(mt.index(pa), mt.index(pb)).params.rolling_friction;
+    }
+    return *file_value;
+  };
+
+  std::vector<CalibrationRun> runs;
+  std::vector<std::string> source;
+  for (const auto& f : files) {
+    nlohmann::json j;
+    try {
+      std::ifstream in(f);
+      j = nlohmann::json::parse(in);
+    } catch (const std::exception& e) {
+      throw InputError(f.string() + ": not a JSON run record: " + e.what());
+    }
+    if (j.contains("sweep")) throw InputError(f.string() + ": a calibration summary, not a run record");
+    for (const char* key : {"shape", "seed", "seeds", "lift_speed_m_s", "settled"})
+      if (!j.contains(key))
+        throw InputError(f.string() + ": key '" + key + "' missing (expected a `seeddem repose --json` record)");
+    const std::string where = f.string() + ": ";
+    const std::string shape = j["shape"].get<std::string>();
+    if (cfg.pair) {
+      std::vector<double> want = {0.0, 0.0, 0.0};
+      const char* names[3] = {"horse-tooth", "prism", "spherical"};
+      for (int k = 0; k < 3; ++k)
+        if (pa == names[k] || pb == names[k]) want[static_cast<size_t>(k)] = 1.0;
+      if (shape != "mix") throw InputError(where + "shape '" + shape + "', but a pair calibration needs a 50:50 mix");
+      if (!j.contains("mix_ratio"))
+        throw InputError(where + "no 'mix_ratio' (a record older than the mix ratio field): cannot tell the mix");
+      std::vector<double> got = j["mix_ratio"].get<std::vector<double>>();
+      const double sum = got.size() == 3 ? got[0] + got[1] + got[2] : 0.0;
+      bool same = sum > 0.0;
+      for (size_t k = 0; same && k < 3; ++k) same = std::abs(got[k] / sum - want[k] / 2.0) < 1e-9;
+      if (!same) throw InputError(where + "the mix is not 50:50 " + pa + ":" + pb);
+    } else if (canonical(shape) != canonical(cfg.base.shape)) {
+      throw InputError(where + "shape '" + shape + "', but the calibration is for '" + cfg.base.shape + "'");
+    }
+    auto same = [](double a, double b) { return std::abs(a - b) <= 1e-12 * std::max(std::abs(a), std::abs(b)); };
+    if (j["seeds"].get<int>() != cfg.base.seeds)
+      throw InputError(where + "seeds " + std::to_string(j["seeds"].get<int>()) + ", but the calibration uses " +
+                       std::to_string(cfg.base.seeds) + " (give --seeds, or leave the file out)");
+    if (!same(j["lift_speed_m_s"].get<double>(), cfg.base.lift_speed))
+      throw InputError(where + "lift_speed_m_s " + j["lift_speed_m_s"].dump() +
+                       " differs from the calibration's --lift-speed");
+    if (!same(j.value("stiffness_scale", 1.0), cfg.base.stiffness_scale))
+      throw InputError(where + "stiffness_scale " + std::to_string(j.value("stiffness_scale", 1.0)) +
+                       " differs from the calibration's --stiffness-scale");
+    std::optional<double> mu;
+    if (j.contains("rolling_friction"))
+      for (const auto& e : j["rolling_friction"]) {
+        const auto p = e.at("pair").get<std::vector<std::string>>();
+        if (p.size() == 2 && ((p[0] == pa && p[1] == pb) || (p[0] == pb && p[1] == pa))) mu = e.at("mu_r").get<double>();
+      }
+    if (!mu && !cfg.pair && j.contains("mu_r")) mu = j["mu_r"].get<double>();
+    if (!mu) {
+      mu = paramsValue();
+      spdlog::warn("calibrate: {} records no rolling friction; taking the parameter file's mu_r({}, {}) = {}",
+                   f.string(), pa, pb, *mu);
+    }
+    CalibrationRun r = fromJson(j, *mu, j["seed"].get<std::uint64_t>());
+    r.reused = true;
+    r.source = f.string();
+    for (const auto& o : runs)
+      if (o.mu_r == r.mu_r && o.seed == r.seed)
+        throw InputError(where + "the same run (mu_r " + std::to_string(r.mu_r) + ", seed " + std::to_string(r.seed) +
+                         ") as " + o.source + ": one run cannot be two replicates");
+    runs.push_back(std::move(r));
+  }
+  if (!cfg.mu_r.empty()) {
+    // --mu-r with --from: keep those values only, and every one must be there.
+    std::vector<CalibrationRun> kept;
+    for (auto& r : runs)
+      if (std::find(cfg.mu_r.begin(), cfg.mu_r.end(), r.mu_r) != cfg.mu_r.end()) kept.push_back(std::move(r));
+    for (double m : cfg.mu_r)
+      if (std::none_of(kept.begin(), kept.end(), [&](const CalibrationRun& r) { return r.mu_r == m; }))
+        throw InputError("calibrate: no run record with mu_r " + std::to_string(m) + " among the --from files");
+    runs = std::move(kept);
+  }
+  std::stable_sort(runs.begin(), runs.end(), [](const CalibrationRun& a, const CalibrationRun& b) {
+    return std::tie(a.mu_r, a.seed) < std::tie(b.mu_r, b.seed);
+  });
+  return runs;
+}
+
+std::vector<double> sweepValues(const std::vector<CalibrationRun>& runs) {
+  std::vector<double> v;
+  for (const auto& r : runs)
+    if (std::find(v.begin(), v.end(), r.mu_r) == v.end()) v.push_back(r.mu_r);
+  std::sort(v.begin(), v.end());
+  return v;
+}
+
 std::string calibrationJson(const CalibrationConfig& cfg, const CalibrationResult& r) {
   nlohmann::json j;
   const auto [a, b] = calibratedPair(cfg);
@@ -588,6 +721,7 @@ std::string calibrationJson(const CalibrationConfig& cfg, const CalibrationResul
       if (run.mu_r != m) continue;
       nlohmann::json e{{"seed", run.seed}, {"settled", run.settled}, {"wall_time_s", run.wall_time_s},
                        {"reused", run.reused}};
+      if (!run.source.empty()) e["source"] = run.source;
       if (run.ok) {
         e["angle_deg"] = run.angle_deg;
         e["angle_sd_deg"] = run.angle_sd_deg;

@@ -103,7 +103,8 @@ struct CalibrationRun {
   bool settled = false;
   double angle_deg = 0.0, angle_sd_deg = 0.0, pile_height_mm = 0.0;
   double wall_time_s = 0.0;
-  bool reused = false;            ///< read back from runs_dir
+  bool reused = false;            ///< read back from runs_dir (or --from)
+  std::string source;             ///< record file for runs read with loadCalibrationRuns
   std::string error;
 };
 
@@ -131,6 +132,25 @@ ReposeConfig calibrationRunConfig(const CalibrationConfig& cfg, double mu_r, std
 /// called after each run with (done, total, run).
 CalibrationResult runCalibration(const CalibrationConfig& cfg,
                                  const std::function<void(int, int, const CalibrationRun&)>& progress = {});
+
+/// Fit and inversion over finished runs (what runCalibration does after the
+/// runs); cfg.mu_r must list the values the runs were made at.
+CalibrationResult fitCalibration(const CalibrationConfig& cfg, std::vector<CalibrationRun> runs);
+
+/// Run records written by `seeddem repose --json` or a calibration's --runs-dir
+/// (files, or folders of *.json), for a calibration from runs made elsewhere:
+/// on other machines, in other sessions, by hand. Every record must match the
+/// calibration (shape or 50:50 pair mix, seeds, lift speed, stiffness scale;
+/// InputError naming the file and key otherwise); its mu_r is the recorded
+/// rolling friction of the calibrated pair (older records without one: the
+/// parameter file's value, with a warning). The same (mu_r, seed) twice is an
+/// error. A non-empty cfg.mu_r keeps only those values (each must be present).
+/// Sorted by (mu_r, seed).
+std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
+                                                const std::vector<std::filesystem::path>& from);
+
+/// The distinct mu_r values of a set of runs, ascending.
+std::vector<double> sweepValues(const std::vector<CalibrationRun>& runs);
 
 std::string calibrationJson(const CalibrationConfig& cfg, const CalibrationResult& r);
 

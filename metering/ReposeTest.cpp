@@ -111,6 +111,13 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
     setRolling(mt, a, b, mu);
   }
 
+  std::vector<std::tuple<std::string, std::string, double>> rolling_used;
+  for (int i = 0; i < 3; ++i)
+    for (int j = i; j < 3; ++j)
+      if (mt.hasPair(mt.index(shape_names[i]), mt.index(shape_names[j])))
+        rolling_used.emplace_back(shape_names[i], shape_names[j],
+                                  mt.pair(mt.index(shape_names[i]), mt.index(shape_names[j])).params.rolling_friction);
+
   dem::Rng rng(cfg.seed);
   const std::vector<dem::SeedShape> order = shapeSequence(cfg, rng);
   dem::SimulationConfig sc;
@@ -185,6 +192,7 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   for (const auto& s : shape_of) materials.push_back(mt.index(s));
 
   ReposeResult res;
+  res.rolling_friction = rolling_used;
   res.seeds = cfg.seeds;
   res.shapes = shape_of;
   res.time_step = dt;
@@ -332,6 +340,8 @@ std::string reposeJson(const ReposeConfig& cfg, const ReposeResult& r) {
   j["spheres"] = r.spheres;
   j["lift_speed_m_s"] = cfg.lift_speed;
   if (cfg.mu_r) j["mu_r"] = *cfg.mu_r;
+  for (const auto& [a, b, mu] : r.rolling_friction) j["rolling_friction"].push_back({{"pair", {a, b}}, {"mu_r", mu}});
+  if (cfg.shape == "mix") j["mix_ratio"] = cfg.mix_ratio;
   j["stiffness_scale"] = cfg.stiffness_scale;
   j["time_step_s"] = r.time_step;
   j["steps"] = r.steps;

@@ -69,6 +69,9 @@ struct ReposeResult {
   int spheres = 0;
   std::vector<std::string> shapes;  ///< per seed
   std::vector<double> radial_distance;  ///< [m] per seed, from the axis at the end
+  /// Seed-seed rolling friction actually used, per shape pair (after --mu-r and
+  /// pair overrides), so that a run record says which sweep point it is.
+  std::vector<std::tuple<std::string, std::string, double>> rolling_friction;
   ReposeSeries series;
   std::string angle_error;    ///< non-empty if the angle could not be measured (e.g. collapsed pile)
 };

@@ -18,11 +18,13 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 
 using namespace seeddem;
 
@@ -113,7 +115,10 @@ int main(int argc, char** argv) {
   std::vector<std::string> cal_pair_mu;
   cal->add_option("--shape", cc.base.shape, "horse-tooth | prism | spherical (intra-shape mu_r)")->capture_default_str();
   cal->add_option("--pair", cal_pair, "calibrate an inter-shape mu_r instead, e.g. horse-tooth:prism (50:50 mix)");
-  cal->add_option("--mu-r", cal_mu, "sweep: comma list (0.001,0.003,0.005) or range FROM:TO:COUNT")->required();
+  cal->add_option("--mu-r", cal_mu, "sweep: comma list (0.001,0.003,0.005) or range FROM:TO:COUNT (with --from: keep these)");
+  std::vector<std::string> cal_from;
+  cal->add_option("--from", cal_from,
+                  "fit runs already made instead of running: `seeddem repose --json` records or folders of them");
   cal->add_option("--measured", cal_measured,
                   "measured angle [deg]: MEAN+-SD[/N], a comma list of test values, or table2:SHAPE")
       ->required();
@@ -214,7 +219,8 @@ int main(int argc, char** argv) {
       else
         std::printf("no angle: %s\n", r.angle_error.c_str());
     } else if (*calibrate) {
-      cc.mu_r = metering::parseSweep(cal_mu);
+      if (cal_mu.empty() && cal_from.empty()) throw dem::InputError("calibrate repose: give --mu-r (the sweep) or --from (runs already made)");
+      if (!cal_mu.empty()) cc.mu_r = metering::parseSweep(cal_mu);
       cc.measured = metering::parseMeasuredAngle(cal_measured);
       if (cal_fit == "linear") cc.degree = 1;
       else if (cal_fit == "quadratic") cc.degree = 2;
@@ -237,7 +243,22 @@ int main(int argc, char** argv) {
           throw dem::InputError("calibrate: the parameter file has no pair " + pa + ":" + pb);
       }
       const auto t0 = std::chrono::steady_clock::now();
-      const auto res = metering::runCalibration(cc, [&](int done, int total, const metering::CalibrationRun& r) {
+      std::optional<metering::CalibrationResult> from_res;
+      if (!cal_from.empty()) {
+        auto runs = metering::loadCalibrationRuns(cc, std::vector<std::filesystem::path>(cal_from.begin(), cal_from.end()));
+        cc.mu_r = metering::sweepValues(runs);
+        cc.replicates = 0;
+        for (double m : cc.mu_r)
+          cc.replicates = std::max(cc.replicates, static_cast<int>(std::count_if(
+                                                      runs.begin(), runs.end(),
+                                                      [&](const metering::CalibrationRun& r) { return r.mu_r == m; })));
+        if (!cc.quiet)
+          for (const auto& r : runs)
+            spdlog::info("calibrate: {}: mu_r {} seed {}: {}", r.source, r.mu_r, r.seed,
+                         r.ok ? fmt::format("{:.2f} deg", r.angle_deg) : "left out: " + r.error);
+        from_res = metering::fitCalibration(cc, std::move(runs));
+      }
+      const auto res = from_res ? *from_res : metering::runCalibration(cc, [&](int done, int total, const metering::CalibrationRun& r) {
         if (cc.quiet) return;
         const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         if (r.ok)

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <numeric>
@@ -202,11 +203,125 @@ TEST(Calibration, ResumesFromTheRunsFolderAndReportsAMissingFit) {
     EXPECT_EQ(b.runs[k].angle_deg, a.runs[k].angle_deg);
     EXPECT_EQ(b.runs[k].error, a.runs[k].error);
   }
+  // The same records as a --from calibration: mu_r read from each record's
+  // rolling-friction table, results as run.
+  {
+    metering::CalibrationConfig f = c;
+    f.mu_r.clear();
+    const auto runs = metering::loadCalibrationRuns(f, {d});
+    ASSERT_EQ(runs.size(), 2u);
+    for (size_t k = 0; k < 2; ++k) {
+      EXPECT_EQ(runs[k].mu_r, a.runs[k].mu_r);
+      EXPECT_EQ(runs[k].seed, a.runs[k].seed);
+      EXPECT_EQ(runs[k].error, a.runs[k].error);
+      if (a.runs[k].ok) {
+        EXPECT_EQ(runs[k].angle_deg, a.runs[k].angle_deg);
+      }
+    }
+  }
   c.base.lift_speed = 0.12;  // a different test: nothing may be reused
   const auto e = metering::runCalibration(c);
   for (const auto& r : e.runs) EXPECT_FALSE(r.reused);
   c.mu_r = {0.1, 0.1};
   EXPECT_THROW(metering::runCalibration(c), dem::InputError);
+  std::filesystem::remove_all(d);
+}
+
+namespace {
+
+/// A hand-made `seeddem repose --json` record.
+nlohmann::json runRecord(const std::string& shape, std::uint64_t seed, double angle) {
+  return {{"shape", shape}, {"seed", seed}, {"seeds", 1000}, {"lift_speed_m_s", 0.01}, {"stiffness_scale", 1.0},
+          {"settled", true}, {"settle_time_s", 8.0}, {"angle_deg", angle}, {"angle_sd_deg", 1.0},
+          {"pile_height_mm", 45.0}, {"wall_time_s", 1.0}};
+}
+
+void put(const std::filesystem::path& f, const nlohmann::json& j) { std::ofstream(f) << j.dump(); }
+
+}  // namespace
+
+TEST(Calibration, FitsRunRecordsMadeElsewhere) {
+  // Records as `seeddem repose --json` writes them: mu_r from the rolling
+  // friction table, from a plain "mu_r" key, or (older records) from the
+  // parameter file (paper.toml: horse-tooth 0.0042). The fit must equal the
+  // closed-form line through the same points.
+  const auto d = tempDir("from");
+  const std::vector<std::pair<double, double>> pts{{0.0042, 27.0}, {0.0042, 28.0}, {0.0042, 26.5},
+                                                   {0.001, 24.0},  {0.001, 23.2},  {0.002, 25.1}};
+  for (size_t k = 0; k < pts.size(); ++k) {
+    auto j = runRecord("horse-tooth", k + 1, pts[k].second);
+    if (k == 0) {
+      // older record: no mu_r at all
+    } else if (k % 2) {
+      j["rolling_friction"] = {{{"pair", {"horse-tooth", "horse-tooth"}}, {"mu_r", pts[k].first}},
+                               {{"pair", {"horse-tooth", "prism"}}, {"mu_r", 0.5}}};
+    } else {
+      j["mu_r"] = pts[k].first;
+    }
+    char name[32];
+    std::snprintf(name, sizeof name, "r%zu.json", k);
+    put(d / name, j);
+  }
+  metering::CalibrationConfig c;
+  c.base.shape = "horse-tooth";
+  c.measured = metering::parseMeasuredAngle("25.3+-0.62/5");
+  auto runs = metering::loadCalibrationRuns(c, {d});
+  ASSERT_EQ(runs.size(), pts.size());
+  EXPECT_EQ(metering::sweepValues(runs), (std::vector<double>{0.001, 0.002, 0.0042}));
+  for (const auto& r : runs) {
+    EXPECT_TRUE(r.ok);
+    EXPECT_TRUE(r.reused);
+    EXPECT_EQ(r.mu_r, pts[r.seed - 1].first) << r.source;
+    EXPECT_EQ(r.angle_deg, pts[r.seed - 1].second);
+  }
+  c.mu_r = metering::sweepValues(runs);
+  const auto res = metering::fitCalibration(c, runs);
+  double xb = 0, yb = 0;
+  for (const auto& [x, y] : pts) xb += x / 6.0, yb += y / 6.0;
+  double sxx = 0, sxy = 0;
+  for (const auto& [x, y] : pts) sxx += (x - xb) * (x - xb), sxy += (x - xb) * (y - yb);
+  ASSERT_EQ(res.fit.coef.size(), 2u);
+  EXPECT_NEAR(res.fit.coef[1], sxy / sxx, 1e-6);
+  EXPECT_NEAR(res.fit.coef[0], yb - sxy / sxx * xb, 1e-9);
+  ASSERT_TRUE(res.inversion);
+  EXPECT_NEAR(res.inversion->mu_r, (25.3 - res.fit.coef[0]) / res.fit.coef[1], 1e-12);
+
+  // --mu-r with --from keeps those values; a value without records is an error.
+  c.mu_r = {0.001, 0.0042};
+  EXPECT_EQ(metering::loadCalibrationRuns(c, {d}).size(), 5u);
+  c.mu_r = {0.003};
+  EXPECT_THROW(metering::loadCalibrationRuns(c, {d}), dem::InputError);
+  c.mu_r.clear();
+
+  // Records that do not belong to this calibration are refused, naming the file and key.
+  auto refused = [&](const nlohmann::json& j, const std::string& expect) {
+    const auto f = d / "bad.json";
+    put(f, j);
+    try {
+      metering::loadCalibrationRuns(c, {d});
+      ADD_FAILURE() << "accepted: " << j.dump();
+    } catch (const dem::InputError& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find("bad.json"), std::string::npos) << msg;
+      EXPECT_NE(msg.find(expect), std::string::npos) << msg;
+    }
+    std::filesystem::remove(f);
+  };
+  auto other = runRecord("horse-tooth", 99, 25.0);
+  other["seeds"] = 300;
+  refused(other, "seeds");
+  refused(runRecord("prism", 99, 25.0), "shape");
+  other = runRecord("horse-tooth", 99, 25.0);
+  other["lift_speed_m_s"] = 0.005;
+  refused(other, "lift_speed");
+  other = runRecord("horse-tooth", 2, 25.0);
+  other["rolling_friction"] = {{{"pair", {"horse-tooth", "horse-tooth"}}, {"mu_r", pts[1].first}}};
+  refused(other, "same run");
+  other = runRecord("horse-tooth", 99, 25.0);
+  other.erase("settled");
+  refused(other, "settled");
+  refused(nlohmann::json{{"sweep", nlohmann::json::array()}}, "summary");
+  EXPECT_THROW(metering::loadCalibrationRuns(c, {d / "missing.json"}), dem::InputError);
   std::filesystem::remove_all(d);
 }
 
