@@ -9,6 +9,8 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
@@ -53,13 +55,6 @@ std::pair<double, double> meanSd(const std::vector<double>& v) {
   double s = 0.0;
   for (double x : v) s += (x - mean) * (x - mean);
   return {mean, v.size() > 1 ? std::sqrt(s / (n - 1.0)) : 0.0};
-}
-
-/// The sweep values in ascending order.
-std::vector<double> sortedValues(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  v.erase(std::unique(v.begin(), v.end()), v.end());
-  return v;
 }
 
 /// Angles of the valid runs at one sweep value.
@@ -416,16 +411,15 @@ CalibrationRun fromJson(const nlohmann::json& j, double mu_r, std::uint64_t seed
 
 }  // namespace
 
-CalibrationResult runCalibration(const CalibrationConfig& cfg,
-                                 const std::function<void(int, int, const CalibrationRun&)>& progress) {
+void validateCalibrationConfig(const CalibrationConfig& cfg, bool need_sweep) {
   for (double m : cfg.mu_r)
     if (!(m >= 0.0) || !std::isfinite(m)) throw InputError("calibrate: --mu-r values must be >= 0");
-  {
+  if (need_sweep || !cfg.mu_r.empty()) {
     std::vector<double> u(cfg.mu_r);
     std::sort(u.begin(), u.end());
     if (std::adjacent_find(u.begin(), u.end()) != u.end())
       throw InputError("calibrate: --mu-r lists a value twice (use --replicates for repeated runs)");
-    if (static_cast<int>(u.size()) < cfg.degree + 1)
+    if (need_sweep && static_cast<int>(u.size()) < cfg.degree + 1)
       throw InputError("calibrate: a " + std::string(cfg.degree == 1 ? "linear" : "quadratic") + " fit needs at least " +
                        std::to_string(cfg.degree + 1) + " --mu-r values");
   }
@@ -446,6 +440,11 @@ CalibrationResult runCalibration(const CalibrationConfig& cfg,
       if ((x == a && y == b) || (x == b && y == a))
         throw InputError("calibrate: --mu-r-pair fixes " + x + ":" + y + ", the value being calibrated");
   }
+}
+
+CalibrationResult runCalibration(const CalibrationConfig& cfg,
+                                 const std::function<void(int, int, const CalibrationRun&)>& progress) {
+  validateCalibrationConfig(cfg, /*need_sweep=*/true);
   if (!cfg.runs_dir.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(cfg.runs_dir, ec);
@@ -561,7 +560,7 @@ CalibrationResult fitCalibration(const CalibrationConfig& cfg, std::vector<Calib
   }
   // Trend: do the per-value means rise strictly with mu_r?
   std::vector<double> means;
-  const std::vector<double> mus = sortedValues(cfg.mu_r);
+  const std::vector<double> mus = sweepValues(res.runs);
   for (double m : mus)
     if (const auto a = validAngles(res.runs, m); !a.empty()) means.push_back(meanSd(a).first);
   res.increasing = means.size() >= 2;
@@ -574,108 +573,210 @@ CalibrationResult fitCalibration(const CalibrationConfig& cfg, std::vector<Calib
   return res;
 }
 
+namespace {
+
+std::string num(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.10g", v);
+  return b;
+}
+
+/// Same sweep value: equal to a relative 1e-9 (a range FROM:TO:N gives
+/// 0.30000000000000004 where a hand-typed record says 0.3).
+bool sameValue(double a, double b) { return std::abs(a - b) <= 1e-9 * std::max(std::abs(a), std::abs(b)); }
+
+}  // namespace
+
 std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
                                                 const std::vector<std::filesystem::path>& from) {
   namespace fs = std::filesystem;
-  std::vector<fs::path> files;
+  validateCalibrationConfig(cfg, /*need_sweep=*/false);
+  struct Input {
+    fs::path file;
+    bool listed;  // found by listing a folder (not named by the user)
+  };
+  std::vector<Input> files;
   for (const auto& p : from) {
     std::error_code ec;
-    if (fs::is_directory(p, ec)) {
+    const auto st = fs::status(p, ec);
+    if (ec && ec != std::errc::no_such_file_or_directory)
+      throw InputError(p.string() + ": cannot read: " + ec.message());
+    if (fs::is_directory(st)) {
       std::vector<fs::path> in;
-      for (const auto& e : fs::directory_iterator(p, ec))
-        if (e.is_regular_file() && e.path().extension() == ".json") in.push_back(e.path());
+      fs::directory_iterator it(p, ec), end;
+      for (; !ec && it != end; it.increment(ec)) {
+        std::error_code fe;
+        if (it->is_regular_file(fe) && it->path().extension() == ".json") in.push_back(it->path());
+      }
       if (ec) throw InputError(p.string() + ": cannot list the folder: " + ec.message());
       if (in.empty()) throw InputError(p.string() + ": no .json run records in this folder");
       std::sort(in.begin(), in.end());
-      files.insert(files.end(), in.begin(), in.end());
-    } else if (fs::is_regular_file(p, ec)) {
-      files.push_back(p);
+      for (auto& f : in) files.push_back({f, true});
+    } else if (fs::is_regular_file(st)) {
+      files.push_back({p, false});
     } else {
       throw InputError(p.string() + ": no such file or folder");
     }
+  }
+  {
+    // A file named twice (its folder and itself) is read once.
+    std::vector<Input> unique;
+    std::vector<fs::path> seen;
+    for (auto& in : files) {
+      std::error_code ec;
+      const fs::path c = fs::weakly_canonical(in.file, ec);
+      if (std::find(seen.begin(), seen.end(), c) != seen.end()) continue;
+      seen.push_back(c);
+      unique.push_back(in);
+    }
+    files = std::move(unique);
   }
   const auto [pa, pb] = calibratedPair(cfg);
   const auto canonical = [](const std::string& s) {
     const auto k = dem::parseSeedShape(s);
     return k ? std::string(dem::toString(*k)) : s;
   };
-  // Value the parameter file gives the calibrated pair: what a run made
-  // without --mu-r used (records written before runs stored their mu_r).
-  std::optional<double> file_value;
-  auto paramsValue = [&]() {
-    if (!file_value) {
-      const auto mt = loadMaterials(cfg.base.params.empty()
-                                        ? fs::path(SEEDDEM_SOURCE_DIR) / "metering/params/paper.toml"
-                                        : cfg.base.params);
-      if (!mt.find(pa) || !mt.find(pb) || !mt.hasPair(mt.index(pa), mt.index(pb)))
+  // Rolling friction every run of this calibration would use for the pairs
+  // that are not swept: the parameter file, --mu-r (mix: intra-shape values)
+  // and --mu-r-pair, as runRepose applies them.
+  std::optional<dem::MaterialTable> table;
+  auto expected = [&](const std::string& x, const std::string& y) -> double {
+    if (!table) {
+      table = loadMaterials(cfg.base.params.empty() ? fs::path(SEEDDEM_SOURCE_DIR) / "metering/params/paper.toml"
+                                                    : cfg.base.params);
+      if (!table->find(pa) || !table->find(pb) || !table->hasPair(table->index(pa), table->index(pb)))
         throw InputError("calibrate: the parameter file has no pair " + pa + ":" + pb);
-      file_value = mt.pair(mt.index(pa), mt.index(pb)).params.rolling_friction;
     }
-    return *file_value;
+    double v = table->hasPair(table->index(x), table->index(y))
+                   ? table->pair(table->index(x), table->index(y)).params.rolling_friction
+                   : std::nan("");
+    if (cfg.base.mu_r && x == y) v = *cfg.base.mu_r;
+    for (const auto& [u, w, mu] : cfg.base.pair_mu_r)
+      if ((u == x && w == y) || (u == y && w == x)) v = mu;
+    return v;
   };
 
   std::vector<CalibrationRun> runs;
-  std::vector<std::string> source;
-  for (const auto& f : files) {
-    nlohmann::json j;
-    try {
-      std::ifstream in(f);
-      j = nlohmann::json::parse(in);
-    } catch (const std::exception& e) {
-      throw InputError(f.string() + ": not a JSON run record: " + e.what());
-    }
-    if (j.contains("sweep")) throw InputError(f.string() + ": a calibration summary, not a run record");
-    for (const char* key : {"shape", "seed", "seeds", "lift_speed_m_s", "settled"})
-      if (!j.contains(key))
-        throw InputError(f.string() + ": key '" + key + "' missing (expected a `seeddem repose --json` record)");
+  for (const auto& [f, listed] : files) {
     const std::string where = f.string() + ": ";
-    const std::string shape = j["shape"].get<std::string>();
-    if (cfg.pair) {
-      std::vector<double> want = {0.0, 0.0, 0.0};
-      const char* names[3] = {"horse-tooth", "prism", "spherical"};
-      for (int k = 0; k < 3; ++k)
-        if (pa == names[k] || pb == names[k]) want[static_cast<size_t>(k)] = 1.0;
-      if (shape != "mix") throw InputError(where + "shape '" + shape + "', but a pair calibration needs a 50:50 mix");
-      if (!j.contains("mix_ratio"))
-        throw InputError(where + "no 'mix_ratio' (a record older than the mix ratio field): cannot tell the mix");
-      std::vector<double> got = j["mix_ratio"].get<std::vector<double>>();
-      const double sum = got.size() == 3 ? got[0] + got[1] + got[2] : 0.0;
-      bool same = sum > 0.0;
-      for (size_t k = 0; same && k < 3; ++k) same = std::abs(got[k] / sum - want[k] / 2.0) < 1e-9;
-      if (!same) throw InputError(where + "the mix is not 50:50 " + pa + ":" + pb);
-    } else if (canonical(shape) != canonical(cfg.base.shape)) {
-      throw InputError(where + "shape '" + shape + "', but the calibration is for '" + cfg.base.shape + "'");
-    }
-    auto same = [](double a, double b) { return std::abs(a - b) <= 1e-12 * std::max(std::abs(a), std::abs(b)); };
-    if (j["seeds"].get<int>() != cfg.base.seeds)
-      throw InputError(where + "seeds " + std::to_string(j["seeds"].get<int>()) + ", but the calibration uses " +
-                       std::to_string(cfg.base.seeds) + " (give --seeds, or leave the file out)");
-    if (!same(j["lift_speed_m_s"].get<double>(), cfg.base.lift_speed))
-      throw InputError(where + "lift_speed_m_s " + j["lift_speed_m_s"].dump() +
-                       " differs from the calibration's --lift-speed");
-    if (!same(j.value("stiffness_scale", 1.0), cfg.base.stiffness_scale))
-      throw InputError(where + "stiffness_scale " + std::to_string(j.value("stiffness_scale", 1.0)) +
-                       " differs from the calibration's --stiffness-scale");
-    std::optional<double> mu;
-    if (j.contains("rolling_friction"))
-      for (const auto& e : j["rolling_friction"]) {
-        const auto p = e.at("pair").get<std::vector<std::string>>();
-        if (p.size() == 2 && ((p[0] == pa && p[1] == pb) || (p[0] == pb && p[1] == pa))) mu = e.at("mu_r").get<double>();
+    nlohmann::json j;
+    {
+      std::ifstream in(f);
+      if (!in) throw InputError(where + "cannot read: " + std::strerror(errno));
+      try {
+        j = nlohmann::json::parse(in);
+      } catch (const std::exception& e) {
+        throw InputError(where + "not a JSON run record: " + e.what());
       }
-    if (!mu && !cfg.pair && j.contains("mu_r")) mu = j["mu_r"].get<double>();
-    if (!mu) {
-      mu = paramsValue();
-      spdlog::warn("calibrate: {} records no rolling friction; taking the parameter file's mu_r({}, {}) = {}",
-                   f.string(), pa, pb, *mu);
     }
-    CalibrationRun r = fromJson(j, *mu, j["seed"].get<std::uint64_t>());
-    r.reused = true;
-    r.source = f.string();
-    for (const auto& o : runs)
-      if (o.mu_r == r.mu_r && o.seed == r.seed)
-        throw InputError(where + "the same run (mu_r " + std::to_string(r.mu_r) + ", seed " + std::to_string(r.seed) +
-                         ") as " + o.source + ": one run cannot be two replicates");
-    runs.push_back(std::move(r));
+    if (!j.is_object()) throw InputError(where + "not a JSON run record (expected an object)");
+    if (j.contains("sweep")) {
+      if (!listed) throw InputError(where + "a calibration summary, not a run record");
+      spdlog::warn("calibrate: {}: a calibration summary, skipped", f.string());
+      continue;
+    }
+    try {
+      for (const char* key : {"shape", "seed", "seeds", "lift_speed_m_s", "settled"})
+        if (!j.contains(key))
+          throw InputError(where + "key '" + key + "' missing (expected a `seeddem repose --json` record)");
+      auto need = [&](const char* key, bool ok, const char* what) {
+        if (!ok) throw InputError(where + "key '" + key + "': expected " + what + ", got " + j[key].dump());
+      };
+      need("shape", j["shape"].is_string(), "a shape name");
+      need("seed", j["seed"].is_number_unsigned(), "a non-negative integer");
+      need("seeds", j["seeds"].is_number_integer(), "an integer");
+      need("lift_speed_m_s", j["lift_speed_m_s"].is_number(), "a number [m/s]");
+      need("settled", j["settled"].is_boolean(), "true or false");
+      if (j.contains("stiffness_scale")) need("stiffness_scale", j["stiffness_scale"].is_number(), "a number");
+      if (j.contains("mu_r")) need("mu_r", j["mu_r"].is_number(), "a number");
+      if (j.contains("rolling_friction")) need("rolling_friction", j["rolling_friction"].is_array(), "a list");
+
+      const std::string shape = j["shape"].get<std::string>();
+      if (cfg.pair) {
+        std::vector<double> want = {0.0, 0.0, 0.0};
+        const char* names[3] = {"horse-tooth", "prism", "spherical"};
+        for (int k = 0; k < 3; ++k)
+          if (pa == names[k] || pb == names[k]) want[static_cast<size_t>(k)] = 0.5;
+        if (shape != "mix") throw InputError(where + "shape '" + shape + "', but a pair calibration needs a 50:50 mix");
+        if (!j.contains("mix_ratio"))
+          throw InputError(where + "no 'mix_ratio' (a record older than the mix ratio field): cannot tell the mix");
+        need("mix_ratio", j["mix_ratio"].is_array() && j["mix_ratio"].size() == 3, "three weights");
+        const std::vector<double> got = j["mix_ratio"].get<std::vector<double>>();
+        const double sum = got[0] + got[1] + got[2];
+        bool ok = sum > 0.0;
+        for (size_t k = 0; ok && k < 3; ++k) ok = std::abs(got[k] / sum - want[k]) < 1e-9;
+        if (!ok) throw InputError(where + "mix_ratio " + j["mix_ratio"].dump() + " is not 50:50 " + pa + ":" + pb);
+      } else if (canonical(shape) != canonical(cfg.base.shape)) {
+        throw InputError(where + "shape '" + shape + "', but the calibration is for '" + cfg.base.shape + "'");
+      }
+      auto close = [](double a, double b) { return std::abs(a - b) <= 1e-12 * std::max(std::abs(a), std::abs(b)); };
+      if (j["seeds"].get<long>() != cfg.base.seeds)
+        throw InputError(where + "seeds " + j["seeds"].dump() + ", but the calibration uses " +
+                         std::to_string(cfg.base.seeds) + " (give --seeds, or leave the file out)");
+      if (!close(j["lift_speed_m_s"].get<double>(), cfg.base.lift_speed))
+        throw InputError(where + "lift_speed_m_s " + j["lift_speed_m_s"].dump() + " differs from the calibration's " +
+                         num(cfg.base.lift_speed) + " (--lift-speed)");
+      if (!close(j.value("stiffness_scale", 1.0), cfg.base.stiffness_scale))
+        throw InputError(where + "stiffness_scale " + num(j.value("stiffness_scale", 1.0)) +
+                         " differs from the calibration's " + num(cfg.base.stiffness_scale) + " (--stiffness-scale)");
+
+      // mu_r of the swept pair: the record's rolling-friction table (what the
+      // run used), else its "mu_r" key (single shape), else the parameter file.
+      std::optional<double> mu;
+      std::vector<std::tuple<std::string, std::string, double>> used;
+      if (j.contains("rolling_friction"))
+        for (const auto& e : j["rolling_friction"]) {
+          if (!e.is_object() || !e.contains("pair") || !e["pair"].is_array() || e["pair"].size() != 2 ||
+              !e.contains("mu_r") || !e["mu_r"].is_number())
+            throw InputError(where + "key 'rolling_friction': expected entries {\"pair\": [A, B], \"mu_r\": X}, got " +
+                             e.dump());
+          const auto p = e["pair"].get<std::vector<std::string>>();
+          used.emplace_back(p[0], p[1], e["mu_r"].get<double>());
+          if ((p[0] == pa && p[1] == pb) || (p[0] == pb && p[1] == pa)) mu = e["mu_r"].get<double>();
+        }
+      if (!mu && !cfg.pair && j.contains("mu_r")) mu = j["mu_r"].get<double>();
+      if (!mu) {
+        if (cfg.pair) throw InputError(where + "no rolling_friction entry for " + pa + ":" + pb);
+        mu = expected(pa, pb);
+        spdlog::warn("calibrate: {} does not record mu_r({}, {}); taking the parameter file's {} (right for a run "
+                     "made without --mu-r with the same parameter file)",
+                     f.string(), pa, pb, num(*mu));
+      }
+      if (cfg.pair) {
+        // The intra-shape values of a pair calibration are fixed: a record
+        // made with others belongs to another calibration.
+        for (const auto& [x, y, v] : used) {
+          const bool swept = (x == pa && y == pb) || (x == pb && y == pa);
+          const bool relevant = (x == pa || x == pb) && (y == pa || y == pb);
+          if (swept || !relevant) continue;
+          const double e = expected(x, y);
+          if (!sameValue(v, e))
+            throw InputError(where + "mu_r(" + x + ", " + y + ") " + num(v) + ", but this calibration fixes it at " +
+                             num(e) + " (parameter file, --mu-r-pair)");
+        }
+      }
+      const std::uint64_t seed = j["seed"].get<std::uint64_t>();
+      if (j.contains("run_key")) {
+        // A calibration's own record: its key must be this calibration's.
+        if (!j["run_key"].is_string() || j["run_key"].get<std::string>() != runKey(calibrationRunConfig(cfg, *mu, seed)))
+          throw InputError(where + "made by a calibration with other settings (its run_key differs: parameter file, "
+                                   "tube, fill, time limit, ...); give the same options or leave the file out");
+      }
+      CalibrationRun r = fromJson(j, *mu, seed);
+      r.reused = true;
+      r.source = f.string();
+      runs.push_back(std::move(r));
+    } catch (const nlohmann::json::exception& e) {
+      throw InputError(where + "unexpected record content: " + e.what());
+    }
+  }
+  // One sweep value per value: snap near-equal values to the --mu-r value or
+  // to the first seen.
+  std::vector<double> values(cfg.mu_r.begin(), cfg.mu_r.end());
+  for (auto& r : runs) {
+    auto it = std::find_if(values.begin(), values.end(), [&](double v) { return sameValue(v, r.mu_r); });
+    if (it != values.end()) r.mu_r = *it;
+    else if (cfg.mu_r.empty()) values.push_back(r.mu_r);
   }
   if (!cfg.mu_r.empty()) {
     // --mu-r with --from: keep those values only, and every one must be there.
@@ -684,12 +785,26 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
       if (std::find(cfg.mu_r.begin(), cfg.mu_r.end(), r.mu_r) != cfg.mu_r.end()) kept.push_back(std::move(r));
     for (double m : cfg.mu_r)
       if (std::none_of(kept.begin(), kept.end(), [&](const CalibrationRun& r) { return r.mu_r == m; }))
-        throw InputError("calibrate: no run record with mu_r " + std::to_string(m) + " among the --from files");
+        throw InputError("calibrate: no run record with mu_r " + num(m) + " among the --from files");
     runs = std::move(kept);
   }
   std::stable_sort(runs.begin(), runs.end(), [](const CalibrationRun& a, const CalibrationRun& b) {
     return std::tie(a.mu_r, a.seed) < std::tie(b.mu_r, b.seed);
   });
+  for (size_t i = 0; i < runs.size(); ++i)
+    for (size_t k = 0; k < i; ++k) {
+      if (runs[k].seed != runs[i].seed) continue;
+      if (runs[k].mu_r == runs[i].mu_r)
+        throw InputError(runs[i].source + ": the same run (mu_r " + num(runs[i].mu_r) + ", seed " +
+                         std::to_string(runs[i].seed) + ") as " + runs[k].source + ": one run cannot be two replicates");
+      spdlog::warn("calibrate: seed {} is used at mu_r {} ({}) and {} ({}): runs sharing a seed are correlated, and "
+                   "the fit's interval assumes independent runs",
+                   runs[i].seed, num(runs[k].mu_r), runs[k].source, num(runs[i].mu_r), runs[i].source);
+    }
+  if (const auto v = sweepValues(runs); static_cast<int>(v.size()) < cfg.degree + 1)
+    throw InputError("calibrate: the --from records hold " + std::to_string(v.size()) + " mu_r value" +
+                     (v.size() == 1 ? "" : "s") + "; a " + (cfg.degree == 1 ? "linear" : "quadratic") +
+                     " fit needs at least " + std::to_string(cfg.degree + 1));
   return runs;
 }
 
@@ -709,13 +824,24 @@ std::string calibrationJson(const CalibrationConfig& cfg, const CalibrationResul
   j["seeds"] = cfg.base.seeds;
   j["lift_speed_m_s"] = cfg.base.lift_speed;
   j["stiffness_scale"] = cfg.base.stiffness_scale;
-  j["replicates"] = cfg.replicates;
+  {
+    // Runs read with --from: where they came from, and no seed scheme.
+    nlohmann::json from = nlohmann::json::array();
+    for (const auto& run : r.runs)
+      if (!run.source.empty()) from.push_back(run.source);
+    if (from.empty()) {
+      j["replicates"] = cfg.replicates;
+    } else {
+      j["replicates"] = nullptr;  // per value: see sweep[].runs
+      j["from"] = from;
+    }
+  }
   j["measured"] = {{"mean_deg", cfg.measured.mean},
                    {"sd_deg", cfg.measured.sd},
                    {"n", cfg.measured.n},
                    {"values_deg", cfg.measured.values}};
   nlohmann::json sweep = nlohmann::json::array();
-  for (double m : sortedValues(cfg.mu_r)) {
+  for (double m : sweepValues(r.runs)) {
     nlohmann::json runs = nlohmann::json::array();
     for (const auto& run : r.runs) {
       if (run.mu_r != m) continue;
@@ -863,7 +989,7 @@ void writeCalibrationSvg(const std::filesystem::path& file, const CalibrationCon
   means.label = "mean +- sd";
   means.color = "#1f77b4";
   means.width = 2.0;
-  const std::vector<double> mus = sortedValues(cfg.mu_r);
+  const std::vector<double> mus = sweepValues(r.runs);
   for (double m : mus) {
     const std::vector<double> v = validAngles(r.runs, m);
     if (v.empty()) continue;

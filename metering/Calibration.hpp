@@ -116,6 +116,12 @@ struct CalibrationResult {
   bool increasing = false;           ///< the per-value mean angles rise strictly with mu_r
 };
 
+/// Checks a calibration's settings (InputError on bad ones): values >= 0 and
+/// distinct, replicates, fit degree, the pair (two different seed shapes) and
+/// that --mu-r-pair does not fix the swept pair. `need_sweep`: also at least
+/// degree + 1 values (a run; not for --from, whose values come from the files).
+void validateCalibrationConfig(const CalibrationConfig& cfg, bool need_sweep);
+
 /// Random seed of run (value index k, replicate r): first_seed + k * replicates + r,
 /// so that no two runs of a sweep share a seed.
 std::uint64_t runSeed(const CalibrationConfig& cfg, size_t value_index, int replicate);
@@ -134,7 +140,7 @@ CalibrationResult runCalibration(const CalibrationConfig& cfg,
                                  const std::function<void(int, int, const CalibrationRun&)>& progress = {});
 
 /// Fit and inversion over finished runs (what runCalibration does after the
-/// runs); cfg.mu_r must list the values the runs were made at.
+/// runs); the sweep values are those of the runs.
 CalibrationResult fitCalibration(const CalibrationConfig& cfg, std::vector<CalibrationRun> runs);
 
 /// Run records written by `seeddem repose --json` or a calibration's --runs-dir
@@ -144,8 +150,12 @@ CalibrationResult fitCalibration(const CalibrationConfig& cfg, std::vector<Calib
 /// InputError naming the file and key otherwise); its mu_r is the recorded
 /// rolling friction of the calibrated pair (older records without one: the
 /// parameter file's value, with a warning). The same (mu_r, seed) twice is an
-/// error. A non-empty cfg.mu_r keeps only those values (each must be present).
-/// Sorted by (mu_r, seed).
+/// error, the same seed at two values a warning (correlated runs). A
+/// calibration's own record (with a run_key) must carry this calibration's
+/// key. In a pair calibration the record's intra-shape values must be the
+/// fixed ones. Values equal to 1e-9 are one value; a non-empty cfg.mu_r keeps
+/// only those values (each must be present). Fewer than degree + 1 values is
+/// an InputError. Sorted by (mu_r, seed).
 std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
                                                 const std::vector<std::filesystem::path>& from);
 

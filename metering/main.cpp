@@ -245,17 +245,17 @@ int main(int argc, char** argv) {
       const auto t0 = std::chrono::steady_clock::now();
       std::optional<metering::CalibrationResult> from_res;
       if (!cal_from.empty()) {
+        if (!cal_runs.empty())
+          throw dem::InputError("calibrate: --from reads run records, --runs-dir makes them; to fit a runs folder, give it to --from");
         auto runs = metering::loadCalibrationRuns(cc, std::vector<std::filesystem::path>(cal_from.begin(), cal_from.end()));
         cc.mu_r = metering::sweepValues(runs);
-        cc.replicates = 0;
-        for (double m : cc.mu_r)
-          cc.replicates = std::max(cc.replicates, static_cast<int>(std::count_if(
-                                                      runs.begin(), runs.end(),
-                                                      [&](const metering::CalibrationRun& r) { return r.mu_r == m; })));
         if (!cc.quiet)
-          for (const auto& r : runs)
-            spdlog::info("calibrate: {}: mu_r {} seed {}: {}", r.source, r.mu_r, r.seed,
-                         r.ok ? fmt::format("{:.2f} deg", r.angle_deg) : "left out: " + r.error);
+          for (const auto& r : runs) {
+            if (r.ok)
+              spdlog::info("calibrate: {}: mu_r {} seed {}: {:.2f} deg", r.source, r.mu_r, r.seed, r.angle_deg);
+            else
+              spdlog::warn("calibrate: {}: mu_r {} seed {}: left out: {}", r.source, r.mu_r, r.seed, r.error);
+          }
         from_res = metering::fitCalibration(cc, std::move(runs));
       }
       const auto res = from_res ? *from_res : metering::runCalibration(cc, [&](int done, int total, const metering::CalibrationRun& r) {

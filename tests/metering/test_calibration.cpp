@@ -204,8 +204,16 @@ TEST(Calibration, ResumesFromTheRunsFolderAndReportsAMissingFit) {
     EXPECT_EQ(b.runs[k].error, a.runs[k].error);
   }
   // The same records as a --from calibration: mu_r read from each record's
-  // rolling-friction table, results as run.
+  // rolling-friction table (the plain "mu_r" key removed, so the table must
+  // be what is read), results as run; the run_key must match.
   {
+    for (const auto& e : std::filesystem::directory_iterator(d)) {
+      nlohmann::json j;
+      std::ifstream(e.path()) >> j;
+      ASSERT_TRUE(j.contains("rolling_friction")) << e.path();
+      j.erase("mu_r");
+      std::ofstream(e.path()) << j.dump();
+    }
     metering::CalibrationConfig f = c;
     f.mu_r.clear();
     const auto runs = metering::loadCalibrationRuns(f, {d});
@@ -218,6 +226,8 @@ TEST(Calibration, ResumesFromTheRunsFolderAndReportsAMissingFit) {
         EXPECT_EQ(runs[k].angle_deg, a.runs[k].angle_deg);
       }
     }
+    f.base.time_limit = 2.5;  // another calibration's records: refused by their run_key
+    EXPECT_THROW(metering::loadCalibrationRuns(f, {d}), dem::InputError);
   }
   c.base.lift_speed = 0.12;  // a different test: nothing may be reused
   const auto e = metering::runCalibration(c);
@@ -253,8 +263,13 @@ TEST(Calibration, FitsRunRecordsMadeElsewhere) {
     if (k == 0) {
       // older record: no mu_r at all
     } else if (k % 2) {
-      j["rolling_friction"] = {{{"pair", {"horse-tooth", "horse-tooth"}}, {"mu_r", pts[k].first}},
-                               {{"pair", {"horse-tooth", "prism"}}, {"mu_r", 0.5}}};
+      // The table is what the run used: it wins over a stale "mu_r" key,
+      // and the swept pair is not the first entry.
+      j["rolling_friction"] = {{{"pair", {"horse-tooth", "prism"}}, {"mu_r", 0.5}},
+                               {{"pair", {"horse-tooth", "horse-tooth"}}, {"mu_r", pts[k].first}}};
+      j["mu_r"] = 0.9;
+    } else if (k == 4) {
+      j["mu_r"] = pts[k].first * (1.0 + 1e-13);  // 0.001 as a FROM:TO:N range writes it: the same value
     } else {
       j["mu_r"] = pts[k].first;
     }
@@ -320,8 +335,89 @@ TEST(Calibration, FitsRunRecordsMadeElsewhere) {
   other = runRecord("horse-tooth", 99, 25.0);
   other.erase("settled");
   refused(other, "settled");
-  refused(nlohmann::json{{"sweep", nlohmann::json::array()}}, "summary");
+  other = runRecord("horse-tooth", 99, 25.0);
+  other["stiffness_scale"] = 0.1;
+  refused(other, "stiffness_scale");
+  other = runRecord("horse-tooth", 99, 25.0);
+  other["seeds"] = "1000";
+  refused(other, "seeds");
+  other = runRecord("horse-tooth", 99, 25.0);
+  other["rolling_friction"] = {{"horse-tooth", 0.1}};
+  refused(other, "rolling_friction");
+  {
+    const auto f = d / "broken.json";
+    std::ofstream(f) << "{\"shape\": ";
+    EXPECT_THROW(metering::loadCalibrationRuns(c, {f}), dem::InputError);
+    std::filesystem::remove(f);
+  }
+  // A summary in a folder is skipped; named on its own it is refused.
+  put(d / "summary.json", nlohmann::json{{"sweep", nlohmann::json::array()}});
+  EXPECT_EQ(metering::loadCalibrationRuns(c, {d}).size(), pts.size());
+  EXPECT_THROW(metering::loadCalibrationRuns(c, {d / "summary.json"}), dem::InputError);
+  // A file named as well as found in its folder counts once.
+  EXPECT_EQ(metering::loadCalibrationRuns(c, {d, d / "r1.json"}).size(), pts.size());
+  std::filesystem::remove(d / "summary.json");
+  // One value only: no line through it.
+  EXPECT_THROW(metering::loadCalibrationRuns(c, {d / "r1.json", d / "r2.json"}), dem::InputError);
   EXPECT_THROW(metering::loadCalibrationRuns(c, {d / "missing.json"}), dem::InputError);
+  std::filesystem::remove_all(d);
+}
+
+TEST(Calibration, FitsPairRunRecordsOnlyForTheirMixAndFixedValues) {
+  // Pair calibration horse-tooth:prism from 50:50 mix records: the inter-shape
+  // entry is the sweep value; the mix and the intra-shape values (paper.toml:
+  // 0.0042 and 0.0032) must be this calibration's.
+  const auto d = tempDir("from_pair");
+  auto rec = [](std::uint64_t seed, double mu, double angle) {
+    auto j = runRecord("mix", seed, angle);
+    j["mix_ratio"] = {500, 500, 0};
+    j["mu_r"] = 0.9;  // ignored in a pair calibration
+    j["rolling_friction"] = {{{"pair", {"horse-tooth", "horse-tooth"}}, {"mu_r", 0.0042}},
+                             {{"pair", {"horse-tooth", "prism"}}, {"mu_r", mu}},
+                             {{"pair", {"prism", "prism"}}, {"mu_r", 0.0032}},
+                             {{"pair", {"horse-tooth", "spherical"}}, {"mu_r", 0.7}}};
+    return j;
+  };
+  put(d / "a.json", rec(1, 0.002, 24.0));
+  put(d / "b.json", rec(2, 0.006, 26.0));
+  metering::CalibrationConfig c;
+  c.pair = std::make_pair(std::string("horse-tooth"), std::string("prism"));
+  c.measured = metering::parseMeasuredAngle("25+-0.5");
+  const auto runs = metering::loadCalibrationRuns(c, {d});
+  ASSERT_EQ(runs.size(), 2u);
+  EXPECT_EQ(runs[0].mu_r, 0.002);
+  EXPECT_EQ(runs[1].mu_r, 0.006);
+  auto refused = [&](const nlohmann::json& j, const std::string& expect) {
+    put(d / "c.json", j);
+    try {
+      metering::loadCalibrationRuns(c, {d});
+      ADD_FAILURE() << "accepted: " << j.dump();
+    } catch (const dem::InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(expect), std::string::npos) << e.what();
+    }
+    std::filesystem::remove(d / "c.json");
+  };
+  auto j = rec(3, 0.004, 25.0);
+  j["mix_ratio"] = {1, 2, 0};
+  refused(j, "not 50:50");
+  j = rec(3, 0.004, 25.0);
+  j.erase("mix_ratio");
+  refused(j, "mix_ratio");
+  j = rec(3, 0.004, 25.0);
+  j["shape"] = "horse-tooth";
+  refused(j, "50:50 mix");
+  j = rec(3, 0.004, 25.0);
+  j["rolling_friction"][0]["mu_r"] = 0.001;  // another intra-shape value
+  refused(j, "mu_r(horse-tooth, horse-tooth)");
+  // With that value fixed by --mu-r-pair, the same record belongs here.
+  c.base.pair_mu_r.emplace_back("horse-tooth", "horse-tooth", 0.001);
+  put(d / "c.json", j);
+  EXPECT_THROW(metering::loadCalibrationRuns(c, {d}), dem::InputError);  // now a.json and b.json do not
+  auto k = rec(4, 0.008, 27.0);
+  k["rolling_friction"][0]["mu_r"] = 0.001;
+  put(d / "e.json", k);
+  EXPECT_EQ(metering::loadCalibrationRuns(c, {d / "c.json", d / "e.json", d / "c.json"}).size(), 2u)
+      << "named twice, read once";
   std::filesystem::remove_all(d);
 }
 
