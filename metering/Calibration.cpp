@@ -585,6 +585,12 @@ std::string num(double v) {
 /// 0.30000000000000004 where a hand-typed record says 0.3).
 bool sameValue(double a, double b) { return std::abs(a - b) <= 1e-9 * std::max(std::abs(a), std::abs(b)); }
 
+/// A well-formed record of another test (shape, seeds, lift speed, ...):
+/// skipped with a warning when found in a folder, an error when named.
+struct OtherTest : InputError {
+  using InputError::InputError;
+};
+
 }  // namespace
 
 std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
@@ -625,7 +631,12 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
     for (auto& in : files) {
       std::error_code ec;
       const fs::path c = fs::weakly_canonical(in.file, ec);
-      if (std::find(seen.begin(), seen.end(), c) != seen.end()) continue;
+      const auto at = std::find(seen.begin(), seen.end(), c);
+      if (at != seen.end()) {
+        auto& kept = unique[static_cast<size_t>(at - seen.begin())];
+        kept.listed = kept.listed && in.listed;  // named by the user anywhere: errors are errors
+        continue;
+      }
       seen.push_back(c);
       unique.push_back(in);
     }
@@ -657,6 +668,8 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
   };
 
   std::vector<CalibrationRun> runs;
+  std::string skipped;  // why the first record of another test was skipped
+  int n_skipped = 0;
   for (const auto& [f, listed] : files) {
     const std::string where = f.string() + ": ";
     nlohmann::json j;
@@ -697,7 +710,7 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
         const char* names[3] = {"horse-tooth", "prism", "spherical"};
         for (int k = 0; k < 3; ++k)
           if (pa == names[k] || pb == names[k]) want[static_cast<size_t>(k)] = 0.5;
-        if (shape != "mix") throw InputError(where + "shape '" + shape + "', but a pair calibration needs a 50:50 mix");
+        if (shape != "mix") throw OtherTest(where + "shape '" + shape + "', but a pair calibration needs a 50:50 mix");
         if (!j.contains("mix_ratio"))
           throw InputError(where + "no 'mix_ratio' (a record older than the mix ratio field): cannot tell the mix");
         need("mix_ratio", j["mix_ratio"].is_array() && j["mix_ratio"].size() == 3, "three weights");
@@ -705,19 +718,19 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
         const double sum = got[0] + got[1] + got[2];
         bool ok = sum > 0.0;
         for (size_t k = 0; ok && k < 3; ++k) ok = std::abs(got[k] / sum - want[k]) < 1e-9;
-        if (!ok) throw InputError(where + "mix_ratio " + j["mix_ratio"].dump() + " is not 50:50 " + pa + ":" + pb);
+        if (!ok) throw OtherTest(where + "mix_ratio " + j["mix_ratio"].dump() + " is not 50:50 " + pa + ":" + pb);
       } else if (canonical(shape) != canonical(cfg.base.shape)) {
-        throw InputError(where + "shape '" + shape + "', but the calibration is for '" + cfg.base.shape + "'");
+        throw OtherTest(where + "shape '" + shape + "', but the calibration is for '" + cfg.base.shape + "'");
       }
       auto close = [](double a, double b) { return std::abs(a - b) <= 1e-12 * std::max(std::abs(a), std::abs(b)); };
       if (j["seeds"].get<long>() != cfg.base.seeds)
-        throw InputError(where + "seeds " + j["seeds"].dump() + ", but the calibration uses " +
+        throw OtherTest(where + "seeds " + j["seeds"].dump() + ", but the calibration uses " +
                          std::to_string(cfg.base.seeds) + " (give --seeds, or leave the file out)");
       if (!close(j["lift_speed_m_s"].get<double>(), cfg.base.lift_speed))
-        throw InputError(where + "lift_speed_m_s " + j["lift_speed_m_s"].dump() + " differs from the calibration's " +
+        throw OtherTest(where + "lift_speed_m_s " + j["lift_speed_m_s"].dump() + " differs from the calibration's " +
                          num(cfg.base.lift_speed) + " (--lift-speed)");
       if (!close(j.value("stiffness_scale", 1.0), cfg.base.stiffness_scale))
-        throw InputError(where + "stiffness_scale " + num(j.value("stiffness_scale", 1.0)) +
+        throw OtherTest(where + "stiffness_scale " + num(j.value("stiffness_scale", 1.0)) +
                          " differs from the calibration's " + num(cfg.base.stiffness_scale) + " (--stiffness-scale)");
 
       // mu_r of the swept pair: the record's rolling-friction table (what the
@@ -751,7 +764,7 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
           if (swept || !relevant) continue;
           const double e = expected(x, y);
           if (!sameValue(v, e))
-            throw InputError(where + "mu_r(" + x + ", " + y + ") " + num(v) + ", but this calibration fixes it at " +
+            throw OtherTest(where + "mu_r(" + x + ", " + y + ") " + num(v) + ", but this calibration fixes it at " +
                              num(e) + " (parameter file, --mu-r-pair)");
         }
       }
@@ -759,17 +772,25 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
       if (j.contains("run_key")) {
         // A calibration's own record: its key must be this calibration's.
         if (!j["run_key"].is_string() || j["run_key"].get<std::string>() != runKey(calibrationRunConfig(cfg, *mu, seed)))
-          throw InputError(where + "made by a calibration with other settings (its run_key differs: parameter file, "
+          throw OtherTest(where + "made by a calibration with other settings (its run_key differs: parameter file, "
                                    "tube, fill, time limit, ...); give the same options or leave the file out");
       }
       CalibrationRun r = fromJson(j, *mu, seed);
       r.reused = true;
       r.source = f.string();
       runs.push_back(std::move(r));
+    } catch (const OtherTest& e) {
+      if (!listed) throw;
+      spdlog::warn("calibrate: skipped {}", e.what());
+      if (skipped.empty()) skipped = e.what();
+      ++n_skipped;
     } catch (const nlohmann::json::exception& e) {
       throw InputError(where + "unexpected record content: " + e.what());
     }
   }
+  if (runs.empty())
+    throw InputError("calibrate: none of the " + std::to_string(n_skipped) +
+                     " run records found belongs to this calibration (first: " + skipped + ")");
   // One sweep value per value: snap near-equal values to the --mu-r value or
   // to the first seen.
   std::vector<double> values(cfg.mu_r.begin(), cfg.mu_r.end());

@@ -308,12 +308,14 @@ TEST(Calibration, FitsRunRecordsMadeElsewhere) {
   EXPECT_THROW(metering::loadCalibrationRuns(c, {d}), dem::InputError);
   c.mu_r.clear();
 
-  // Records that do not belong to this calibration are refused, naming the file and key.
+  // Records that do not belong to this calibration are refused when named,
+  // naming the file and key (found in a folder, another test's record is
+  // skipped: checked below).
   auto refused = [&](const nlohmann::json& j, const std::string& expect) {
     const auto f = d / "bad.json";
     put(f, j);
     try {
-      metering::loadCalibrationRuns(c, {d});
+      metering::loadCalibrationRuns(c, {d, f});
       ADD_FAILURE() << "accepted: " << j.dump();
     } catch (const dem::InputError& e) {
       const std::string msg = e.what();
@@ -390,7 +392,7 @@ TEST(Calibration, FitsPairRunRecordsOnlyForTheirMixAndFixedValues) {
   auto refused = [&](const nlohmann::json& j, const std::string& expect) {
     put(d / "c.json", j);
     try {
-      metering::loadCalibrationRuns(c, {d});
+      metering::loadCalibrationRuns(c, {d, d / "c.json"});
       ADD_FAILURE() << "accepted: " << j.dump();
     } catch (const dem::InputError& e) {
       EXPECT_NE(std::string(e.what()).find(expect), std::string::npos) << e.what();
@@ -412,7 +414,7 @@ TEST(Calibration, FitsPairRunRecordsOnlyForTheirMixAndFixedValues) {
   // With that value fixed by --mu-r-pair, the same record belongs here.
   c.base.pair_mu_r.emplace_back("horse-tooth", "horse-tooth", 0.001);
   put(d / "c.json", j);
-  EXPECT_THROW(metering::loadCalibrationRuns(c, {d}), dem::InputError);  // now a.json and b.json do not
+  EXPECT_THROW(metering::loadCalibrationRuns(c, {d / "a.json", d / "b.json"}), dem::InputError);  // now these do not
   auto k = rec(4, 0.008, 27.0);
   k["rolling_friction"][0]["mu_r"] = 0.001;
   put(d / "e.json", k);
