@@ -265,7 +265,17 @@ Inversion invertFit(const PolyFit& fit, double lo, double hi, const MeasuredAngl
     fa = fb;
   }
   if (roots.empty()) {
-    char b[256];
+    char b[320];
+    const double f0 = fit.eval(0.0);
+    if (dlo == 0.0 && fit.eval(dhi) > f0 && f0 > measured.mean) {
+      // Rising response already above the measurement at zero: no mu_r >= 0
+      // will do; the rest of the model (clump shape, sliding friction, ...) is too resistant.
+      std::snprintf(b, sizeof b,
+                    "calibration: the fitted angle at mu_r = 0 (%.2f deg) is already above the measured %.2f deg: "
+                    "no rolling friction >= 0 reaches it; the clump shape or another parameter makes the pile too steep",
+                    f0, measured.mean);
+      throw InputError(b);
+    }
     std::snprintf(b, sizeof b,
                   "calibration: the fitted angle (%.2f deg at mu_r %.4g to %.2f deg at %.4g) does not reach the "
                   "measured %.2f deg within mu_r [%.4g, %.4g]; widen the sweep",

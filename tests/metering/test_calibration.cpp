@@ -121,6 +121,14 @@ TEST(Calibration, InversionRefusesAnAngleTheFitDoesNotReach) {
   MeasuredAngle m;
   m.mean = 40.0;
   EXPECT_THROW(metering::invertFit(f, 0.0, 1.0, m), dem::InputError);
+  // Below the angle at mu_r = 0 of a rising fit: no mu_r >= 0, and the message says so.
+  m.mean = 15.0;
+  try {
+    metering::invertFit(f, 0.0, 1.0, m);
+    ADD_FAILURE() << "inverted below the angle at zero";
+  } catch (const dem::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no rolling friction >= 0"), std::string::npos) << e.what();
+  }
   // Beyond the sweep but within one range width: solved and flagged.
   m.mean = 21.6;
   const auto inv = metering::invertFit(f, 0.0, 1.0, m);
