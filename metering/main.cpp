@@ -271,6 +271,7 @@ int main(int argc, char** argv) {
       const std::string js = metering::calibrationJson(cc, res);
       if (!cal_json.empty()) std::ofstream(cal_json) << js << "\n";
       if (res.fit.coef.empty()) {
+        std::fflush(stdout);  // the fit line first, then why there is no answer
         std::fprintf(stderr, "error: %s\n", res.inversion_error.c_str());
         return 3;
       }
@@ -280,6 +281,7 @@ int main(int argc, char** argv) {
                   res.fit.degree == 2 ? (" + " + std::to_string(res.fit.coef[2]) + " mu_r^2").c_str() : "",
                   res.fit.r2, res.fit.residual_sd, res.fit.dof);
       if (!res.inversion) {
+        std::fflush(stdout);  // the fit line first, then why there is no answer
         std::fprintf(stderr, "error: %s\n", res.inversion_error.c_str());
         return 3;
       }
