@@ -26,8 +26,10 @@ struct ReposeConfig {
   /// Inter-shape overrides: ("horse-tooth", "prism", 0.0092) etc.
   std::vector<std::tuple<std::string, std::string, double>> pair_mu_r;
   std::uint64_t seed = 1;
-  /// Lift speed [m/s]. Provisional default 0.01 m/s: the quasi-static
-  /// speed of the peer-code sphere study in DESIGN.md; see docs/validation.md.
+  /// Lift speed [m/s]. Default 0.01 m/s: for spherical seeds halving it
+  /// changes the angle by 0.4 deg (less than the replicate sd), doubling it
+  /// lowers it by 3.3 deg (docs/validation.md, lift-speed study; horse-tooth
+  /// seeds not yet checked).
   double lift_speed = 0.01;
   double fill_bottom = 0.30;       ///< [m] insertion slab inside the tube (paper: 300 mm above the floor)
   double fill_top = 0.39;          ///< [m]

@@ -290,6 +290,12 @@ int main(int argc, char** argv) {
                   pa.c_str(), pa == pb ? "" : "-", pa == pb ? "" : pb.c_str(), inv.mu_r, inv.low_bounded ? "" : "<",
                   inv.low, inv.high, inv.high_bounded ? "" : "+", inv.coverage, inv.angle_uncertainty,
                   inv.extrapolated ? "; EXTRAPOLATED beyond the sweep" : "");
+      if (!res.increasing) {
+        std::fflush(stdout);
+        spdlog::warn("calibrate: the mean angle does not rise with mu_r over this sweep: the scatter between runs "
+                     "hides the effect of mu_r here (more replicates or a wider sweep), so this value is not a "
+                     "calibration");
+      }
       if (!cal_params_out.empty()) {
         char note[256];
         std::snprintf(note, sizeof note, "mu_r(%s, %s) = %.6g, interval [%.6g, %.6g], measured %.3g +- %.3g deg (n = %d)",
