@@ -147,7 +147,8 @@ CalibrationResult fitCalibration(const CalibrationConfig& cfg, std::vector<Calib
 /// (files, or folders of *.json), for a calibration from runs made elsewhere:
 /// on other machines, in other sessions, by hand. Every record must match the
 /// calibration (shape or 50:50 pair mix, seeds, lift speed, stiffness scale;
-/// InputError naming the file and key otherwise); its mu_r is the recorded
+/// a named file that does not is an InputError naming the file and key, one
+/// found in a folder is skipped with a warning); its mu_r is the recorded
 /// rolling friction of the calibrated pair (older records without one: the
 /// parameter file's value, with a warning). The same (mu_r, seed) twice is an
 /// error, the same seed at two values a warning (correlated runs). A
