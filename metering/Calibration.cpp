@@ -657,25 +657,26 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
     const auto k = dem::parseSeedShape(s);
     return k ? std::string(dem::toString(*k)) : s;
   };
-  // Rolling friction every run of this calibration would use for the pairs
-  // that are not swept: the parameter file, --mu-r (mix: intra-shape values)
-  // and --mu-r-pair, as runRepose applies them.
-  std::optional<dem::MaterialTable> table;
-  auto expected = [&](const std::string& x, const std::string& y) -> double {
-    if (!table) {
-      table = loadMaterials(cfg.base.params.empty() ? fs::path(SEEDDEM_SOURCE_DIR) / "metering/params/paper.toml"
-                                                    : cfg.base.params);
-      if (!table->find(pa) || !table->find(pb) || !table->hasPair(table->index(pa), table->index(pb)))
-        throw InputError("calibrate: the parameter file has no pair " + pa + ":" + pb);
-    }
-    double v = table->hasPair(table->index(x), table->index(y))
-                   ? table->pair(table->index(x), table->index(y)).params.rolling_friction
-                   : std::nan("");
-    if (cfg.base.mu_r && x == y) v = *cfg.base.mu_r;
-    for (const auto& [u, w, mu] : cfg.base.pair_mu_r)
-      if ((u == x && w == y) || (u == y && w == x)) v = mu;
-    return v;
+  // Rolling friction every run of this calibration uses for the pairs that
+  // are not swept (what runRepose makes of the parameter file, --mu-r and
+  // --mu-r-pair), and for a single shape the file's value of the swept pair
+  // (what a run without --mu-r used). The swept value itself is a placeholder.
+  const ReposeConfig probe = calibrationRunConfig(cfg, 0.0, cfg.first_seed);
+  const auto fixed = rollingFrictionTable(reposeMaterials(probe));
+  const auto file_table = rollingFrictionTable(reposeMaterials(cfg.base));
+  auto lookup = [](const std::vector<std::tuple<std::string, std::string, double>>& t, const std::string& x,
+                   const std::string& y) -> std::optional<double> {
+    for (const auto& [u, w, mu] : t)
+      if ((u == x && w == y) || (u == y && w == x)) return mu;
+    return std::nullopt;
   };
+  if (!lookup(fixed, pa, pb)) throw InputError("calibrate: the parameter file has no pair " + pa + ":" + pb);
+  // The mix of a pair calibration's runs, as fractions.
+  std::vector<double> want = probe.mix_ratio;
+  if (cfg.pair) {
+    const double total = std::accumulate(want.begin(), want.end(), 0.0);
+    for (double& w : want) w /= total;
+  }
 
   std::vector<CalibrationRun> runs;
   std::string skipped;  // why the first record of another test was skipped
@@ -716,10 +717,6 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
 
       const std::string shape = j["shape"].get<std::string>();
       if (cfg.pair) {
-        std::vector<double> want = {0.0, 0.0, 0.0};
-        const char* names[3] = {"horse-tooth", "prism", "spherical"};
-        for (int k = 0; k < 3; ++k)
-          if (pa == names[k] || pb == names[k]) want[static_cast<size_t>(k)] = 0.5;
         if (shape != "mix") throw OtherTest(where + "shape '" + shape + "', but a pair calibration needs a 50:50 mix");
         if (!j.contains("mix_ratio"))
           throw InputError(where + "no 'mix_ratio' (a record older than the mix ratio field): cannot tell the mix");
@@ -760,7 +757,7 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
       if (!mu && !cfg.pair && j.contains("mu_r")) mu = j["mu_r"].get<double>();
       if (!mu) {
         if (cfg.pair) throw InputError(where + "no rolling_friction entry for " + pa + ":" + pb);
-        mu = expected(pa, pb);
+        mu = *lookup(file_table, pa, pb);
         spdlog::warn("calibrate: {} does not record mu_r({}, {}); taking the parameter file's {} (right for a run "
                      "made without --mu-r with the same parameter file)",
                      f.string(), pa, pb, num(*mu));
@@ -772,7 +769,7 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
           const bool swept = (x == pa && y == pb) || (x == pb && y == pa);
           const bool relevant = (x == pa || x == pb) && (y == pa || y == pb);
           if (swept || !relevant) continue;
-          const double e = expected(x, y);
+          const double e = lookup(fixed, x, y).value_or(std::nan(""));
           if (!sameValue(v, e))
             throw OtherTest(where + "mu_r(" + x + ", " + y + ") " + num(v) + ", but this calibration fixes it at " +
                              num(e) + " (parameter file, --mu-r-pair)");

@@ -61,6 +61,53 @@ double rmsSpeed(const dem::Simulation& sim) {
 
 }  // namespace
 
+dem::MaterialTable reposeMaterials(const ReposeConfig& cfg) {
+  dem::MaterialTable mt = loadMaterials(cfg.params.empty() ? sourcePath("metering/params/paper.toml") : cfg.params);
+  const char* shape_names[3] = {"horse-tooth", "prism", "spherical"};
+  for (const char* s : shape_names)
+    if (!mt.find(s)) throw InputError("repose: the parameter file must define material '" + std::string(s) + "'");
+  if (!mt.find("plexiglass")) throw InputError("repose: the parameter file must define material 'plexiglass'");
+  if (cfg.stiffness_scale != 1.0) {
+    dem::MaterialTable scaled;
+    for (int i = 0; i < mt.size(); ++i) {
+      dem::Material m = mt.material(i);
+      if (m.name != "plexiglass") m.shear_modulus *= cfg.stiffness_scale;
+      scaled.addMaterial(m);
+    }
+    for (int i = 0; i < mt.size(); ++i)
+      for (int j = i; j < mt.size(); ++j)
+        if (mt.hasPair(i, j)) scaled.setPair(i, j, mt.pair(i, j).params);
+    mt = std::move(scaled);
+  }
+  if (cfg.mu_r) {
+    if (cfg.shape == "mix") {
+      for (const char* s : shape_names) setRolling(mt, s, s, *cfg.mu_r);
+    } else {
+      const auto shape = dem::parseSeedShape(cfg.shape);
+      if (!shape) throw InputError("repose: unknown shape '" + cfg.shape + "' (expected " + dem::seedShapeNames() + " or mix)");
+      const std::string n(dem::toString(*shape));
+      setRolling(mt, n, n, *cfg.mu_r);
+    }
+  }
+  for (const auto& [a, b, mu] : cfg.pair_mu_r) {
+    if (!(mu >= 0.0)) throw InputError("repose: pair rolling friction must be >= 0");
+    setRolling(mt, a, b, mu);
+  }
+  return mt;
+}
+
+std::vector<std::tuple<std::string, std::string, double>> rollingFrictionTable(const dem::MaterialTable& mt) {
+  const char* shape_names[3] = {"horse-tooth", "prism", "spherical"};
+  std::vector<std::tuple<std::string, std::string, double>> out;
+  for (int i = 0; i < 3; ++i)
+    for (int j = i; j < 3; ++j) {
+      const auto a = mt.find(shape_names[i]), b = mt.find(shape_names[j]);
+      if (a && b && mt.hasPair(*a, *b))
+        out.emplace_back(shape_names[i], shape_names[j], mt.pair(*a, *b).params.rolling_friction);
+    }
+  return out;
+}
+
 ReposeResult runRepose(const ReposeConfig& cfg) {
   if (cfg.seeds < 1 || cfg.seeds > 1000000) throw InputError("repose: --seeds must be between 1 and 1e6");
   if (!(cfg.lift_speed > 0.0) || !std::isfinite(cfg.lift_speed)) throw InputError("repose: lift speed must be > 0 m/s");
@@ -82,41 +129,7 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   const auto t_start = std::chrono::steady_clock::now();
 
   // Materials: one per seed shape (rolling friction per shape and pair).
-  dem::MaterialTable mt = loadMaterials(cfg.params.empty() ? sourcePath("metering/params/paper.toml") : cfg.params);
-  const char* shape_names[3] = {"horse-tooth", "prism", "spherical"};
-  for (const char* s : shape_names)
-    if (!mt.find(s)) throw InputError("repose: the parameter file must define material '" + std::string(s) + "'");
-  if (!mt.find("plexiglass")) throw InputError("repose: the parameter file must define material 'plexiglass'");
-  if (cfg.stiffness_scale != 1.0) {
-    dem::MaterialTable scaled;
-    for (int i = 0; i < mt.size(); ++i) {
-      dem::Material m = mt.material(i);
-      if (m.name != "plexiglass") m.shear_modulus *= cfg.stiffness_scale;
-      scaled.addMaterial(m);
-    }
-    for (int i = 0; i < mt.size(); ++i)
-      for (int j = i; j < mt.size(); ++j)
-        if (mt.hasPair(i, j)) scaled.setPair(i, j, mt.pair(i, j).params);
-    mt = std::move(scaled);
-  }
-  if (cfg.mu_r) {
-    if (cfg.shape == "mix")
-      for (const char* s : shape_names) setRolling(mt, s, s, *cfg.mu_r);
-    else
-      setRolling(mt, std::string(dem::toString(*dem::parseSeedShape(cfg.shape))),
-                 std::string(dem::toString(*dem::parseSeedShape(cfg.shape))), *cfg.mu_r);
-  }
-  for (const auto& [a, b, mu] : cfg.pair_mu_r) {
-    if (!(mu >= 0.0)) throw InputError("repose: pair rolling friction must be >= 0");
-    setRolling(mt, a, b, mu);
-  }
-
-  std::vector<std::tuple<std::string, std::string, double>> rolling_used;
-  for (int i = 0; i < 3; ++i)
-    for (int j = i; j < 3; ++j)
-      if (mt.hasPair(mt.index(shape_names[i]), mt.index(shape_names[j])))
-        rolling_used.emplace_back(shape_names[i], shape_names[j],
-                                  mt.pair(mt.index(shape_names[i]), mt.index(shape_names[j])).params.rolling_friction);
+  const dem::MaterialTable mt = reposeMaterials(cfg);
 
   dem::Rng rng(cfg.seed);
   const std::vector<dem::SeedShape> order = shapeSequence(cfg, rng);
@@ -192,7 +205,7 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   for (const auto& s : shape_of) materials.push_back(mt.index(s));
 
   ReposeResult res;
-  res.rolling_friction = rolling_used;
+  res.rolling_friction = rollingFrictionTable(mt);
   res.seeds = cfg.seeds;
   res.shapes = shape_of;
   res.time_step = dt;

@@ -4,11 +4,13 @@
 // plexiglass floor, settle, the tube is lifted at a constant speed, the pile
 // comes to rest and its angle is measured from side-view silhouettes
 // (metering/ReposeAngle.hpp). One run is a function of (config, seed).
+#include "dem/MaterialTable.hpp"
 #include "metering/ReposeAngle.hpp"
 
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <tuple>
 #include <vector>
 
 namespace seeddem::metering {
@@ -77,6 +79,16 @@ struct ReposeResult {
   ReposeSeries series;
   std::string angle_error;    ///< non-empty if the angle could not be measured (e.g. collapsed pile)
 };
+
+/// The material table a repose run uses: the parameter file (default
+/// metering/params/paper.toml), the stiffness scale, --mu-r (mix: every
+/// shape's own pair) and the pair overrides. InputError for a bad file,
+/// missing materials or pairs, or a bad override.
+dem::MaterialTable reposeMaterials(const ReposeConfig& cfg);
+
+/// Seed-seed rolling friction per shape pair present in `mt`, as
+/// (shape, shape, mu_r) in a fixed order (the record's `rolling_friction`).
+std::vector<std::tuple<std::string, std::string, double>> rollingFrictionTable(const dem::MaterialTable& mt);
 
 /// Runs one repose test. Throws dem::InputError for bad configuration.
 ReposeResult runRepose(const ReposeConfig& cfg);

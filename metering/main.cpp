@@ -271,7 +271,6 @@ int main(int argc, char** argv) {
       const std::string js = metering::calibrationJson(cc, res);
       if (!cal_json.empty()) std::ofstream(cal_json) << js << "\n";
       if (res.fit.coef.empty()) {
-        std::fflush(stdout);  // the fit line first, then why there is no answer
         std::fprintf(stderr, "error: %s\n", res.inversion_error.c_str());
         return 3;
       }
