@@ -20,6 +20,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -275,10 +276,21 @@ int main(int argc, char** argv) {
         return 3;
       }
       if (!cal_svg.empty()) metering::writeCalibrationSvg(cal_svg, cc, res);
-      std::printf("fit: angle = %.4g + %.4g mu_r%s, R^2 = %.3f, residual sd %.2f deg (%d dof)\n", res.fit.coef[0],
-                  res.fit.coef[1],
-                  res.fit.degree == 2 ? (" + " + std::to_string(res.fit.coef[2]) + " mu_r^2").c_str() : "",
-                  res.fit.r2, res.fit.residual_sd, res.fit.dof);
+      // "a + b mu_r [+ c mu_r^2]" with the sign folded into the operator ("30.45 - 716.3 mu_r").
+      std::string fit_text;
+      {
+        char buf[64];
+        std::snprintf(buf, sizeof buf, "%.4g", res.fit.coef[0]);
+        fit_text = buf;
+        const char* powers[] = {"", " mu_r", " mu_r^2"};
+        for (int k = 1; k <= res.fit.degree; ++k) {
+          const double c = res.fit.coef[static_cast<std::size_t>(k)];
+          std::snprintf(buf, sizeof buf, " %c %.4g%s", c < 0.0 ? '-' : '+', std::abs(c), powers[k]);
+          fit_text += buf;
+        }
+      }
+      std::printf("fit: angle = %s, R^2 = %.3f, residual sd %.2f deg (%d dof)\n", fit_text.c_str(), res.fit.r2,
+                  res.fit.residual_sd, res.fit.dof);
       if (!res.inversion) {
         std::fflush(stdout);  // the fit line first, then why there is no answer
         std::fprintf(stderr, "error: %s\n", res.inversion_error.c_str());
