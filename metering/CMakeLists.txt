@@ -15,7 +15,19 @@ target_link_libraries(seeddem_metering
          tomlplusplus::tomlplusplus spdlog::spdlog nlohmann_json::nlohmann_json PNG::PNG
   PRIVATE seeddem_options)
 target_compile_definitions(seeddem_metering PUBLIC ${HDF5_DEFINITIONS}
-  SEEDDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  SEEDDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  PRIVATE SEEDDEM_VERSION="${PROJECT_VERSION}")
+
+# The git commit of the build, for the run records (metering/Version.cpp):
+# regenerated at every build, rewritten only when it changes.
+set(SEEDDEM_GIT_HEADER ${CMAKE_BINARY_DIR}/generated/seeddem_git.hpp)
+add_custom_target(seeddem_git_version
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${SEEDDEM_GIT_HEADER}
+          -P ${PROJECT_SOURCE_DIR}/cmake/WriteGitVersion.cmake
+  BYPRODUCTS ${SEEDDEM_GIT_HEADER}
+  COMMENT "seeddem: git version" VERBATIM)
+add_dependencies(seeddem_metering seeddem_git_version)
+target_include_directories(seeddem_metering PRIVATE ${CMAKE_BINARY_DIR}/generated)
 
 add_executable(seeddem main.cpp)
 target_link_libraries(seeddem PRIVATE seeddem::metering CLI11::CLI11 seeddem_options)

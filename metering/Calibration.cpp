@@ -4,6 +4,7 @@
 #include "dem/Types.hpp"
 #include "metering/Scenario.hpp"
 #include "metering/SvgPlot.hpp"
+#include "metering/Version.hpp"
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -15,6 +16,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <numeric>
 #include <regex>
@@ -681,6 +683,7 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
   std::vector<CalibrationRun> runs;
   std::string skipped;  // why the first record of another test was skipped
   int n_skipped = 0;
+  std::map<std::string, int> code_versions;  // records per code_version (records before it have none)
   for (const auto& [f, listed] : files) {
     const std::string where = f.string() + ": ";
     nlohmann::json j;
@@ -783,6 +786,9 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
                                    "tube, fill, time limit, ...); give the same options or leave the file out");
       }
       CalibrationRun r = fromJson(j, *mu, seed);
+      ++code_versions[j.contains("code_version") && j["code_version"].is_string()
+                          ? j["code_version"].get<std::string>()
+                          : std::string("not recorded")];
       r.reused = true;
       r.source = f.string();
       runs.push_back(std::move(r));
@@ -794,6 +800,13 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
     } catch (const nlohmann::json::exception& e) {
       throw InputError(where + "unexpected record content: " + e.what());
     }
+  }
+  if (code_versions.size() > 1) {
+    std::string list;
+    for (const auto& [v, n] : code_versions) list += (list.empty() ? "" : ", ") + v + ": " + std::to_string(n);
+    spdlog::warn("calibrate: the run records come from {} builds ({}); a change of physics between them would show "
+                 "as scatter",
+                 code_versions.size(), list);
   }
   if (runs.empty())
     throw InputError("calibrate: none of the " + std::to_string(n_skipped) +
@@ -846,6 +859,7 @@ std::vector<double> sweepValues(const std::vector<CalibrationRun>& runs) {
 
 std::string calibrationJson(const CalibrationConfig& cfg, const CalibrationResult& r) {
   nlohmann::json j;
+  j["code_version"] = codeVersion();
   const auto [a, b] = calibratedPair(cfg);
   j["pair"] = {a, b};
   j["shape"] = cfg.pair ? "mix 50:50" : cfg.base.shape;

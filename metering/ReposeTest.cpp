@@ -7,6 +7,7 @@
 #include "metering/SimulationOutput.hpp"
 #include "metering/Scenario.hpp"
 #include "metering/SvgPlot.hpp"
+#include "metering/Version.hpp"
 #include "metering/WallFactory.hpp"
 
 #include <H5Cpp.h>
@@ -347,6 +348,7 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
 
 std::string reposeJson(const ReposeConfig& cfg, const ReposeResult& r) {
   nlohmann::json j;
+  j["code_version"] = codeVersion();
   j["shape"] = cfg.shape;
   j["seed"] = cfg.seed;
   j["seeds"] = r.seeds;

@@ -1,5 +1,7 @@
 #include "metering/SimulationOutput.hpp"
 
+#include "metering/Version.hpp"
+
 namespace seeddem::metering {
 
 std::unique_ptr<Hdf5Writer> openTrajectory(const std::string& path, const dem::Simulation& sim, OutputOptions opt) {
@@ -9,7 +11,9 @@ std::unique_ptr<Hdf5Writer> openTrajectory(const std::string& path, const dem::S
     radius.push_back(sim.clumpTemplate(sim.bodies().templ[b]).equivalentRadius());
     templ.push_back(sim.bodies().templ[b]);
   }
-  return std::make_unique<Hdf5Writer>(path, radius, templ, opt);
+  auto w = std::make_unique<Hdf5Writer>(path, radius, templ, opt);
+  w->setAttribute("code_version", codeVersion());
+  return w;
 }
 
 void writeState(Hdf5Writer& w, const dem::Simulation& sim, bool with_contacts, std::vector<dem::ContactRecord>& scratch) {

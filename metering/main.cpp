@@ -14,6 +14,7 @@
 #include "metering/ReposeTest.hpp"
 #include "metering/Runner.hpp"
 #include "metering/Scenario.hpp"
+#include "metering/Version.hpp"
 
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
@@ -58,6 +59,7 @@ void checkWritable(const std::string& f) {
 
 int main(int argc, char** argv) {
   CLI::App app{"seeddem: DEM simulation of corn seeds in pneumatic seed-metering devices"};
+  app.set_version_flag("--version", metering::codeVersion());
   app.require_subcommand(1);
 
   auto* run = app.add_subcommand("run", "run a scenario file (TOML; keys in docs/usage.md)");

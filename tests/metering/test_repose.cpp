@@ -3,6 +3,7 @@
 // function of (config, seed) for any thread count, and ends with the tube
 // empty and the pile at rest.
 #include "metering/ReposeTest.hpp"
+#include "metering/Version.hpp"
 #include "dem/Types.hpp"
 
 #include <gtest/gtest.h>
@@ -47,6 +48,12 @@ TEST(Repose, SmallRunIsDeterministicAcrossThreadsAndEndsAtRest) {
   const auto j = nlohmann::json::parse(metering::reposeJson(smallConfig(1), a));
   for (const char* k : {"angle_deg", "settled", "settle_time_s", "seeds", "steps", "wall_time_s"})
     EXPECT_TRUE(j.contains(k)) << k;
+  // The record says which build made it: project version and git commit.
+  ASSERT_TRUE(j.contains("code_version"));
+  const std::string version = j["code_version"].get<std::string>();
+  EXPECT_NE(version.find(metering::projectVersion()), std::string::npos) << version;
+  EXPECT_NE(version.find(metering::gitDescribe()), std::string::npos) << version;
+  EXPECT_STRNE(metering::gitDescribe(), "");
 }
 
 TEST(Repose, RadialProfileCountsEachShapeInItsRing) {
