@@ -30,12 +30,8 @@ constexpr std::array<SizeDistribution, 2> kSpheroidFits{{
 }};
 
 // --- Row layout parameters (docs/seeds.md) --------------------------------
-// Largest centre spacing s of neighbouring spheres in a row, as a fraction
-// of their diameter d. The valley between two neighbours is then at most
-// r - sqrt(r^2 - s^2/4) = 0.2 r deep (0.1 d), which
-// bounds the surface bumpiness that adds spurious rolling resistance
-// (Kruggel-Emden et al. 2008) while keeping the sphere count low.
-constexpr double kMaxRowSpacing = 0.6;
+// The largest centre spacing of neighbouring spheres in a row is
+// ClumpResolution::row_spacing (default 0.6 d: valleys at most 0.2 r deep).
 // A row whose centre span (width - d) is below this fraction of its width is
 // one sphere (its width is then d, at most 5 % short): two spheres that
 // close would add little but a second contact.
@@ -59,35 +55,59 @@ void requirePositive(double v, const char* what, SeedShape shape) {
 }
 
 // Appends one row of equal spheres of diameter d, centred on x = 0 at height
-// z, spanning the width w along x (outer sphere surfaces at x = +-w/2).
-void addRow(std::vector<SphereSpec>& out, double z, double w, double d) {
+// z, spanning the width w along x (outer sphere surfaces at x = +-w/2), with
+// centre spacing at most `spacing` x d.
+void addRow(std::vector<SphereSpec>& out, double z, double w, double d, double spacing) {
   const double span = w - d;  // distance between the outermost centres
   if (span < kSingleSphereSpan * w) {
     out.push_back({Vec3(0.0, 0.0, z), 0.5 * d});
     return;
   }
-  const int n = static_cast<int>(std::ceil(span / (kMaxRowSpacing * d) - 1e-12)) + 1;
+  const int n = static_cast<int>(std::ceil(span / (spacing * d) - 1e-12)) + 1;
   for (int i = 0; i < n; ++i) {
     const double x = -0.5 * span + span * i / (n - 1);
     out.push_back({Vec3(x, 0.0, z), 0.5 * d});
   }
 }
 
+// One row of the paper's layout: height z, width w, sphere diameter d [m].
+struct RowKnot {
+  double z, w, d;
+};
+
+// Lays out the rows `knots` (bottom to top) and, between each consecutive
+// pair, res.extra_rows rows with z, w and d interpolated linearly. With
+// extra_rows = 0 these are the knots themselves.
+std::vector<SphereSpec> layRows(const std::vector<RowKnot>& knots, const ClumpResolution& res) {
+  std::vector<SphereSpec> out;
+  const int sub = res.extra_rows + 1;
+  for (std::size_t k = 0; k < knots.size(); ++k) {
+    const int parts = k + 1 < knots.size() ? sub : 1;
+    for (int i = 0; i < parts; ++i) {
+      const double f = static_cast<double>(i) / sub;
+      const RowKnot& a = knots[k];
+      const RowKnot& b = k + 1 < knots.size() ? knots[k + 1] : knots[k];
+      addRow(out, a.z + (b.z - a.z) * f, a.w + (b.w - a.w) * f, a.d + (b.d - a.d) * f, res.row_spacing);
+    }
+  }
+  return out;
+}
+
 // Horse-tooth (Fig. 6a): five rows along H, crown (width W2) at z = 0, tip
 // (width W1) at z = H. Rows 1-3 have diameter T (the full thickness), row 4
 // 4/5.2 T and row 5 (tip) 2/5.2 T. Row k (k = 0..4) spans the width
-// W2 + (W1 - W2) k/4 and sits at z_k = d1/2 + k (H - d1/2 - d3/2)/4, so the
+// W2 + (W1 - W2) k/4 and sits at z_k = d1/2 + k (H - d1/2 - d5/2)/4, so the
 // clump touches z = 0 and z = H.
-std::vector<SphereSpec> horseToothSpheres(const SeedSizes& s) {
+std::vector<SphereSpec> horseToothSpheres(const SeedSizes& s, const ClumpResolution& res) {
   const double T = s.t2;
   const std::array<double, 5> d{T, T, T, kHorseToothRow4 * T, kHorseToothRow5 * T};
   const double z0 = 0.5 * d[0], z4 = s.h - 0.5 * d[4];
-  std::vector<SphereSpec> out;
+  std::vector<RowKnot> knots;
   for (int k = 0; k < 5; ++k) {
     const double f = k / 4.0;
-    addRow(out, z0 + f * (z4 - z0), s.w2 + (s.w1 - s.w2) * f, d[static_cast<std::size_t>(k)]);
+    knots.push_back({z0 + f * (z4 - z0), s.w2 + (s.w1 - s.w2) * f, d[static_cast<std::size_t>(k)]});
   }
-  return out;
+  return layRows(knots, res);
 }
 
 // Prism (Fig. 6c): four rows whose diameter is the local thickness, tapering
@@ -95,17 +115,18 @@ std::vector<SphereSpec> horseToothSpheres(const SeedSizes& s) {
 // (thickness T1, width W1), and one apex sphere of diameter T1/2 (2.3 mm for
 // Table 1, the paper's d10) touching z = H. Row k (k = 0..3, f = k/3) has
 // d_k = T2 + (T1 - T2) f and spans W2 + (W1 - W2) f; the five levels
-// (four rows + apex) are evenly spaced from d_0/2 to H - T1/4.
-std::vector<SphereSpec> prismSpheres(const SeedSizes& s) {
+// (four rows + apex) are evenly spaced from d_0/2 to H - T1/4. The apex is
+// a row of width T1/2, i.e. one sphere.
+std::vector<SphereSpec> prismSpheres(const SeedSizes& s, const ClumpResolution& res) {
   const double d_apex = 0.5 * s.t1;
   const double z0 = 0.5 * s.t2, z_apex = s.h - 0.5 * d_apex;
-  std::vector<SphereSpec> out;
+  std::vector<RowKnot> knots;
   for (int k = 0; k < 4; ++k) {
     const double f = k / 3.0;
-    addRow(out, z0 + (z_apex - z0) * k / 4.0, s.w2 + (s.w1 - s.w2) * f, s.t2 + (s.t1 - s.t2) * f);
+    knots.push_back({z0 + (z_apex - z0) * k / 4.0, s.w2 + (s.w1 - s.w2) * f, s.t2 + (s.t1 - s.t2) * f});
   }
-  out.push_back({Vec3(0.0, 0.0, z_apex), 0.5 * d_apex});
-  return out;
+  knots.push_back({z_apex, d_apex, d_apex});
+  return layRows(knots, res);
 }
 
 // Spheroid (Fig. 6b), a body of revolution about z with polar diameter D1
@@ -259,12 +280,32 @@ SeedSizes sampleSizes(SeedShape shape, Rng& rng) {
   return s;
 }
 
-ClumpTemplate buildSeed(SeedShape shape, const SeedSizes& sizes, std::string name, double rel_tol) {
+void validateClumpResolution(const ClumpResolution& res) {
+  if (!(res.row_spacing >= kMinRowSpacing && res.row_spacing <= kMaxRowSpacing)) {
+    std::ostringstream os;
+    os << "clump row spacing " << res.row_spacing << " (centre spacing / sphere diameter): expected a number in ["
+       << kMinRowSpacing << ", " << kMaxRowSpacing << "]";
+    throw InputError(os.str());
+  }
+  if (res.extra_rows < 0 || res.extra_rows > kMaxExtraRows) {
+    throw InputError("clump extra rows " + std::to_string(res.extra_rows) + ": expected an integer in [0, " +
+                     std::to_string(kMaxExtraRows) + "]");
+  }
+}
+
+double rowValleyDepth(double row_spacing) {
+  // Centres 2 s r apart: the valley floor is s r from each centre.
+  return 1.0 - std::sqrt(1.0 - row_spacing * row_spacing);
+}
+
+ClumpTemplate buildSeed(SeedShape shape, const SeedSizes& sizes, std::string name, const ClumpResolution& res,
+                        double rel_tol) {
   validate(shape, sizes);
+  validateClumpResolution(res);
   std::vector<SphereSpec> spheres;
   switch (shape) {
-    case SeedShape::HorseTooth: spheres = horseToothSpheres(sizes); break;
-    case SeedShape::Prism: spheres = prismSpheres(sizes); break;
+    case SeedShape::HorseTooth: spheres = horseToothSpheres(sizes, res); break;
+    case SeedShape::Prism: spheres = prismSpheres(sizes, res); break;
     case SeedShape::Spheroid: spheres = spheroidSpheres(sizes); break;
   }
   if (name.empty()) name = std::string(toString(shape));

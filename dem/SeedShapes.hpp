@@ -80,6 +80,33 @@ inline constexpr double kSizeClampSigmas = 3.0;
 /// the Rng state only.
 SeedSizes sampleSizes(SeedShape shape, Rng& rng);
 
+/// How finely the horse-tooth and prism clumps resolve the seed surface
+/// (docs/seeds.md, "Clump resolution"). The defaults are the documented
+/// layouts; finer settings add spheres, so smaller bumps, and cost more per
+/// contact. The spheroid ignores it (its construction has no rows).
+struct ClumpResolution {
+  /// Largest centre spacing of neighbouring spheres in a row, as a fraction
+  /// of their diameter. The valley between two neighbours is then at most
+  /// rowValleyDepth(row_spacing) x r deep (0.2 r at the default 0.6).
+  double row_spacing = 0.6;
+  /// Rows inserted between each pair of consecutive rows of the layout, with
+  /// height, width and sphere diameter interpolated linearly (0: the paper's
+  /// five levels; 1 halves the row-to-row spacing along H).
+  int extra_rows = 0;
+  bool operator==(const ClumpResolution&) const = default;
+};
+inline constexpr double kMinRowSpacing = 0.1;  ///< finer would mean > 10 spheres per diameter
+inline constexpr double kMaxRowSpacing = 1.0;  ///< coarser would leave gaps between neighbours
+inline constexpr int kMaxExtraRows = 8;
+/// Throws InputError (naming the field and the accepted range) for
+/// row_spacing outside [kMinRowSpacing, kMaxRowSpacing] or extra_rows
+/// outside [0, kMaxExtraRows].
+void validateClumpResolution(const ClumpResolution& res);
+/// Depth of the valley between two equal spheres whose centres are
+/// row_spacing diameters apart, in units of their radius: 1 - sqrt(1 - s^2)
+/// (0.2 at s = 0.6).
+double rowValleyDepth(double row_spacing);
+
 /// Builds the clump of one seed (docs/seeds.md). The spheres are laid out in
 /// a build frame (z along H from the crown/base at z = 0, x across the width,
 /// y across the thickness) and the template is then moved to its principal
@@ -88,8 +115,10 @@ SeedSizes sampleSizes(SeedShape shape, Rng& rng);
 /// mismatch (sizes.shape != shape), a horse-tooth with t1 != t2, or a
 /// horse-tooth/prism shorter (h) than it is thick.
 /// `name` defaults to toString(shape).
+/// `res` selects the surface resolution of horse-tooth and prism clumps
+/// (validated as validateClumpResolution does).
 ClumpTemplate buildSeed(SeedShape shape, const SeedSizes& sizes, std::string name = {},
-                        double rel_tol = 1e-4);
+                        const ClumpResolution& res = {}, double rel_tol = 1e-4);
 
 /// Geometry of a built seed against the sizes it was built from.
 struct ShapeReport {

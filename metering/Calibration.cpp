@@ -372,6 +372,8 @@ std::string runKey(const ReposeConfig& c) {
   k["clearance"] = c.clearance;
   k["time_limit"] = c.time_limit;
   k["stiffness_scale"] = c.stiffness_scale;
+  // Only when not the default, so keys of runs made before the option stay valid.
+  if (c.clump != dem::ClumpResolution{}) k["clump"] = {c.clump.row_spacing, c.clump.extra_rows};
   k["time_step"] = c.time_step ? *c.time_step : 0.0;
   k["mu_r"] = c.mu_r ? *c.mu_r : -1.0;
   for (const auto& [a, b, mu] : c.pair_mu_r) k["pairs"].push_back({a, b, mu});
@@ -424,6 +426,7 @@ CalibrationRun fromJson(const nlohmann::json& j, double mu_r, std::uint64_t seed
 }  // namespace
 
 void validateCalibrationConfig(const CalibrationConfig& cfg, bool need_sweep) {
+  dem::validateClumpResolution(cfg.base.clump);
   for (double m : cfg.mu_r)
     if (!(m >= 0.0) || !std::isfinite(m)) throw InputError("calibrate: --mu-r values must be >= 0");
   if (need_sweep || !cfg.mu_r.empty()) {
@@ -742,6 +745,20 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
       if (!close(j.value("stiffness_scale", 1.0), cfg.base.stiffness_scale))
         throw OtherTest(where + "stiffness_scale " + num(j.value("stiffness_scale", 1.0)) +
                          " differs from the calibration's " + num(cfg.base.stiffness_scale) + " (--stiffness-scale)");
+      // Clump resolution; records without the key used the default layout.
+      dem::ClumpResolution clump;
+      if (j.contains("clump")) {
+        const auto& c = j["clump"];
+        need("clump", c.is_object() && c.contains("row_spacing") && c["row_spacing"].is_number() &&
+                          c.contains("extra_rows") && c["extra_rows"].is_number_integer(),
+             "{\"row_spacing\": number, \"extra_rows\": integer}");
+        clump = {c["row_spacing"].get<double>(), c["extra_rows"].get<int>()};
+      }
+      if (!close(clump.row_spacing, cfg.base.clump.row_spacing) || clump.extra_rows != cfg.base.clump.extra_rows)
+        throw OtherTest(where + "clump resolution (row spacing " + num(clump.row_spacing) + ", extra rows " +
+                         std::to_string(clump.extra_rows) + ") differs from the calibration's (" +
+                         num(cfg.base.clump.row_spacing) + ", " + std::to_string(cfg.base.clump.extra_rows) +
+                         "; --clump-spacing, --clump-extra-rows)");
 
       // mu_r of the swept pair: the record's rolling-friction table (what the
       // run used), else its "mu_r" key (single shape), else the parameter file.

@@ -111,6 +111,7 @@ std::vector<std::tuple<std::string, std::string, double>> rollingFrictionTable(c
 
 ReposeResult runRepose(const ReposeConfig& cfg) {
   if (cfg.seeds < 1 || cfg.seeds > 1000000) throw InputError("repose: --seeds must be between 1 and 1e6");
+  dem::validateClumpResolution(cfg.clump);
   if (!(cfg.lift_speed > 0.0) || !std::isfinite(cfg.lift_speed)) throw InputError("repose: lift speed must be > 0 m/s");
   if (!(cfg.stiffness_scale > 0.0 && cfg.stiffness_scale <= 1.0))
     throw InputError("repose: stiffness scale must lie in (0, 1]");
@@ -142,7 +143,7 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   std::vector<int> templates;
   std::vector<std::string> shape_of;
   for (dem::SeedShape s : order) {
-    templates.push_back(sim.addTemplate(dem::buildSeed(s, dem::sampleSizes(s, rng), std::string(dem::toString(s)))));
+    templates.push_back(sim.addTemplate(dem::buildSeed(s, dem::sampleSizes(s, rng), std::string(dem::toString(s)), cfg.clump)));
     shape_of.emplace_back(dem::toString(s));
   }
   const int plexi = mt.index("plexiglass");
@@ -358,6 +359,7 @@ std::string reposeJson(const ReposeConfig& cfg, const ReposeResult& r) {
   for (const auto& [a, b, mu] : r.rolling_friction) j["rolling_friction"].push_back({{"pair", {a, b}}, {"mu_r", mu}});
   if (cfg.shape == "mix") j["mix_ratio"] = cfg.mix_ratio;
   j["stiffness_scale"] = cfg.stiffness_scale;
+  j["clump"] = {{"row_spacing", cfg.clump.row_spacing}, {"extra_rows", cfg.clump.extra_rows}};
   j["time_step_s"] = r.time_step;
   j["steps"] = r.steps;
   j["neighbor_rebuilds"] = r.rebuilds;

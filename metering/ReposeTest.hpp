@@ -5,6 +5,7 @@
 // comes to rest and its angle is measured from side-view silhouettes
 // (metering/ReposeAngle.hpp). One run is a function of (config, seed).
 #include "dem/MaterialTable.hpp"
+#include "dem/SeedShapes.hpp"
 #include "metering/ReposeAngle.hpp"
 
 #include <filesystem>
@@ -42,6 +43,9 @@ struct ReposeConfig {
   double settle_limit = 3.0;       ///< [s] longest wait for the fill to come to rest before lifting anyway
   double clearance = 0.01;         ///< [m] tube stops once no seed is inside and its bottom is this far above the pile
   double time_limit = 40.0;        ///< [s] simulated; a run that hits it is reported as not settled
+  /// Surface resolution of the horse-tooth and prism clumps (docs/seeds.md,
+  /// "Clump resolution"); the default is the documented layout.
+  dem::ClumpResolution clump;
   /// Multiplies the seeds' shear modulus (reduced-stiffness option; 1 = paper).
   double stiffness_scale = 1.0;
   std::optional<double> time_step; ///< [s]; default: the recommended step

@@ -76,6 +76,11 @@ int main(int argc, char** argv) {
   std::uint64_t seed = 1;
   shapes->add_option("--sampled", sampled, "also report N seeds with sizes sampled from the fitted distributions");
   shapes->add_option("--seed", seed, "random seed for --sampled");
+  dem::ClumpResolution shapes_clump;
+  shapes->add_option("--clump-spacing", shapes_clump.row_spacing, "largest in-row centre spacing / sphere diameter")
+      ->capture_default_str();
+  shapes->add_option("--clump-extra-rows", shapes_clump.extra_rows, "rows inserted between the layout's rows")
+      ->capture_default_str();
 
   auto* ts = app.add_subcommand("timestep", "print the Rayleigh / Hertz time-step estimates of a scenario");
   std::string ts_file;
@@ -97,6 +102,12 @@ int main(int argc, char** argv) {
   repose->add_option("--cylinder", rc.cylinder, "tube mesh (default meshes/repose/cylinder.stl)");
   repose->add_option("--rate", rc.rate, "seed generation rate [1/s]")->capture_default_str();
   repose->add_option("--time-limit", rc.time_limit, "simulated time limit [s]")->capture_default_str();
+  repose->add_option("--clump-spacing", rc.clump.row_spacing,
+                     "horse-tooth/prism clumps: largest in-row centre spacing / sphere diameter (docs/seeds.md)")
+      ->capture_default_str();
+  repose->add_option("--clump-extra-rows", rc.clump.extra_rows,
+                     "horse-tooth/prism clumps: rows inserted between the layout's rows (docs/seeds.md)")
+      ->capture_default_str();
   repose->add_option("--stiffness-scale", rc.stiffness_scale, "multiply the seed shear modulus (reduced-stiffness option)")
       ->capture_default_str();
   repose->add_option("--time-step", rc.time_step, "time step [s] (default: recommended)");
@@ -136,6 +147,10 @@ int main(int argc, char** argv) {
   cal->add_option("--lift-speed", cc.base.lift_speed, "cylinder lift speed [m/s]")->capture_default_str();
   cal->add_option("--params", cc.base.params, "materials and pairs file (default metering/params/paper.toml)");
   cal->add_option("--mu-r-pair", cal_pair_mu, "fixed inter-shape rolling friction, e.g. horse-tooth:prism=0.0092");
+  cal->add_option("--clump-spacing", cc.base.clump.row_spacing, "clump in-row spacing / diameter (docs/seeds.md)")
+      ->capture_default_str();
+  cal->add_option("--clump-extra-rows", cc.base.clump.extra_rows, "clump rows inserted between rows (docs/seeds.md)")
+      ->capture_default_str();
   cal->add_option("--stiffness-scale", cc.base.stiffness_scale, "multiply the seed shear modulus")->capture_default_str();
   cal->add_option("--rate", cc.base.rate, "seed generation rate [1/s]")->capture_default_str();
   cal->add_option("--time-limit", cc.base.time_limit, "simulated time limit per run [s]")->capture_default_str();
@@ -188,14 +203,15 @@ int main(int argc, char** argv) {
     } else if (*shapes) {
       for (auto shape : {dem::SeedShape::HorseTooth, dem::SeedShape::Prism, dem::SeedShape::Spheroid}) {
         const auto sz = dem::tableOneSizes(shape);
-        const auto t = dem::buildSeed(shape, sz);
+        const auto t = dem::buildSeed(shape, sz, {}, shapes_clump);
         std::cout << dem::formatShapeReport(dem::shapeReport(shape, sz, t)) << "\n";
       }
       dem::Rng rng(seed);
       for (int k = 0; k < sampled; ++k)
         for (auto shape : {dem::SeedShape::HorseTooth, dem::SeedShape::Prism, dem::SeedShape::Spheroid}) {
           const auto sz = dem::sampleSizes(shape, rng);
-          std::cout << dem::formatShapeReport(dem::shapeReport(shape, sz, dem::buildSeed(shape, sz))) << "\n";
+          std::cout << dem::formatShapeReport(dem::shapeReport(shape, sz, dem::buildSeed(shape, sz, {}, shapes_clump)))
+                    << "\n";
         }
     } else if (*repose) {
       if (mu_r >= 0.0) rc.mu_r = mu_r;

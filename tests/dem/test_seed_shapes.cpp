@@ -205,6 +205,93 @@ TEST(SeedShapes, TableOneSeedsMatchTargetsAndConstruction) {
   EXPECT_EQ(ds.count(std::lround(1e3 * 8.6 * 8.6 / 8.8)), 2u);  // polar curvature D2^2/D1
 }
 
+// Peak-to-valley height [m] of the horse-tooth's broad face over the part
+// where the ideal seed is flat: the rectangle spanned by the centres of the
+// full-thickness spheres (d = T), sampled on a grid. The face height at
+// (u, v) is the highest sphere surface above that point along the thickness
+// axis (the body axis of smallest extent).
+double flatFaceRoughness(const ClumpTemplate& t, double T) {
+  std::array<double, 3> ext{};
+  for (int k = 0; k < 3; ++k) {
+    double lo = 1e300, hi = -1e300;
+    for (const auto& sp : t.spheres) {
+      lo = std::min(lo, sp.center[k] - sp.radius);
+      hi = std::max(hi, sp.center[k] + sp.radius);
+    }
+    ext[static_cast<std::size_t>(k)] = hi - lo;
+  }
+  const int ax_t = static_cast<int>(std::min_element(ext.begin(), ext.end()) - ext.begin());
+  const int ax_u = (ax_t + 1) % 3, ax_v = (ax_t + 2) % 3;
+  double u0 = 1e300, u1 = -1e300, v0 = 1e300, v1 = -1e300;
+  for (const auto& sp : t.spheres)
+    if (std::abs(2.0 * sp.radius - T) < 1e-9) {
+      u0 = std::min(u0, sp.center[ax_u]);
+      u1 = std::max(u1, sp.center[ax_u]);
+      v0 = std::min(v0, sp.center[ax_v]);
+      v1 = std::max(v1, sp.center[ax_v]);
+    }
+  const int n = 200;
+  double hmin = 1e300, hmax = -1e300;
+  for (int i = 0; i <= n; ++i)
+    for (int j = 0; j <= n; ++j) {
+      const double u = u0 + (u1 - u0) * i / n, v = v0 + (v1 - v0) * j / n;
+      double h = -1e300;
+      for (const auto& sp : t.spheres) {
+        const double q = sp.radius * sp.radius - std::pow(u - sp.center[ax_u], 2) - std::pow(v - sp.center[ax_v], 2);
+        if (q >= 0.0) h = std::max(h, sp.center[ax_t] + std::sqrt(q));
+      }
+      hmin = std::min(hmin, h);
+      hmax = std::max(hmax, h);
+    }
+  return hmax - hmin;
+}
+
+TEST(SeedShapes, FinerClumpResolutionKeepsTheBoxAndFlattensTheFace) {
+  const std::array<ClumpResolution, 3> levels{{{}, {0.4, 1}, {0.3, 2}}};
+  for (SeedShape shape : {SeedShape::HorseTooth, SeedShape::Prism}) {
+    SCOPED_TRACE(std::string(toString(shape)));
+    const SeedSizes sz = tableOneSizes(shape);
+    double last_volume = 0.0, last_roughness = 1e300;
+    std::size_t last_count = 0;
+    for (const ClumpResolution& res : levels) {
+      SCOPED_TRACE("row_spacing " + std::to_string(res.row_spacing) + ", extra rows " + std::to_string(res.extra_rows));
+      const ClumpTemplate t = buildSeed(shape, sz, {}, res);
+      const ShapeReport r = shapeReport(shape, sz, t);
+      EXPECT_LE(r.max_abs_extent_rel_error, 1e-6);  // same bounding box
+      EXPECT_FALSE(anySphereInsideAnother(t));
+      EXPECT_TRUE(overlapGraphConnected(t));
+      EXPECT_GT(t.spheres.size(), last_count);      // finer = more spheres
+      EXPECT_GT(r.volume, last_volume);             // valleys filled
+      EXPECT_LT(r.volume, r.envelope_volume);
+      last_count = t.spheres.size();
+      last_volume = r.volume;
+      if (shape == SeedShape::HorseTooth) {
+        const double rough = flatFaceRoughness(t, sz.t2);
+        std::cout << toString(shape) << " row_spacing " << res.row_spacing << " extra_rows " << res.extra_rows << ": "
+                  << t.spheres.size() << " spheres, flat-face peak-to-valley " << rough * 1e3 << " mm, volume "
+                  << r.volume * 1e9 << " mm^3\n";
+        EXPECT_LT(rough, 0.6 * last_roughness);  // each level at least 40 % smoother
+        // Never deeper than the centre of a cell of four spheres spaced
+        // (row_spacing d) across and (row pitch) along.
+        const double r0 = 0.5 * sz.t2, a = res.row_spacing * sz.t2;
+        const double pitch = (sz.h - 0.5 * sz.t2 - 0.5 * 2.0 / 5.2 * sz.t2) / (4.0 * (res.extra_rows + 1));
+        EXPECT_LE(rough, r0 - std::sqrt(r0 * r0 - 0.25 * a * a - 0.25 * pitch * pitch) + 1e-9);
+        last_roughness = rough;
+      }
+    }
+  }
+  // Default resolution is the documented layout, sphere for sphere.
+  const ClumpTemplate a = buildSeed(SeedShape::HorseTooth, tableOneSizes(SeedShape::HorseTooth));
+  const ClumpTemplate b = buildSeed(SeedShape::HorseTooth, tableOneSizes(SeedShape::HorseTooth), {}, ClumpResolution{});
+  ASSERT_EQ(a.spheres.size(), b.spheres.size());
+  for (std::size_t i = 0; i < a.spheres.size(); ++i) EXPECT_EQ(a.spheres[i].center, b.spheres[i].center);
+  EXPECT_DOUBLE_EQ(rowValleyDepth(0.6), 0.2);
+  EXPECT_THROW(buildSeed(SeedShape::Prism, tableOneSizes(SeedShape::Prism), {}, {0.05, 0}), InputError);
+  EXPECT_THROW(buildSeed(SeedShape::Prism, tableOneSizes(SeedShape::Prism), {}, {1.5, 0}), InputError);
+  EXPECT_THROW(buildSeed(SeedShape::Prism, tableOneSizes(SeedShape::Prism), {}, {0.6, -1}), InputError);
+  EXPECT_THROW(buildSeed(SeedShape::Prism, tableOneSizes(SeedShape::Prism), {}, {0.6, 9}), InputError);
+}
+
 TEST(SeedShapes, SpheroidVariants) {
   SeedSizes sz = tableOneSizes(SeedShape::Spheroid);
   sz.d1 = 8.0 * kMm;  // oblate: centre + ring of four

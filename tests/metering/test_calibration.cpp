@@ -351,6 +351,21 @@ TEST(Calibration, FitsRunRecordsMadeElsewhere) {
   other = runRecord("horse-tooth", 99, 25.0);
   other["seeds"] = "1000";
   refused(other, "seeds");
+  // Another clump resolution is another model; the default written out is the same model.
+  other = runRecord("horse-tooth", 99, 25.0);
+  other["clump"] = {{"row_spacing", 0.4}, {"extra_rows", 1}};
+  refused(other, "clump resolution");
+  other["clump"] = {{"row_spacing", 0.6}, {"extra_rows", "1"}};
+  refused(other, "clump");
+  {
+    other["clump"] = {{"row_spacing", 0.6}, {"extra_rows", 0}};
+    put(d / "default_clump.json", other);
+    EXPECT_EQ(metering::loadCalibrationRuns(c, {d}).size(), pts.size() + 1);
+    std::filesystem::remove(d / "default_clump.json");
+    metering::CalibrationConfig fine = c;
+    fine.base.clump = {0.4, 1};
+    EXPECT_THROW(metering::loadCalibrationRuns(fine, {d / "r1.json"}), dem::InputError);  // default-layout records
+  }
   other = runRecord("horse-tooth", 99, 25.0);
   other["rolling_friction"] = {{"horse-tooth", 0.1}};
   refused(other, "rolling_friction");
