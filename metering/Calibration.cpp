@@ -373,7 +373,8 @@ std::string runKey(const ReposeConfig& c) {
   k["time_limit"] = c.time_limit;
   k["stiffness_scale"] = c.stiffness_scale;
   // Only when not the default, so keys of runs made before the option stay valid.
-  if (c.clump != dem::ClumpResolution{}) k["clump"] = {c.clump.row_spacing, c.clump.extra_rows};
+  if (const auto clump = effectiveClump(c); clump != dem::ClumpResolution{})
+    k["clump"] = {clump.row_spacing, clump.extra_rows};
   k["time_step"] = c.time_step ? *c.time_step : 0.0;
   k["mu_r"] = c.mu_r ? *c.mu_r : -1.0;
   for (const auto& [a, b, mu] : c.pair_mu_r) k["pairs"].push_back({a, b, mu});
@@ -687,6 +688,7 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
   std::string skipped;  // why the first record of another test was skipped
   int n_skipped = 0;
   std::map<std::string, int> code_versions;  // records per code_version (records before it have none)
+  const dem::ClumpResolution want_clump = effectiveClump(calibrationRunConfig(cfg, 0.0, cfg.first_seed));
   for (const auto& [f, listed] : files) {
     const std::string where = f.string() + ": ";
     nlohmann::json j;
@@ -754,10 +756,10 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
              "{\"row_spacing\": number, \"extra_rows\": integer}");
         clump = {c["row_spacing"].get<double>(), c["extra_rows"].get<int>()};
       }
-      if (!close(clump.row_spacing, cfg.base.clump.row_spacing) || clump.extra_rows != cfg.base.clump.extra_rows)
+      if (!close(clump.row_spacing, want_clump.row_spacing) || clump.extra_rows != want_clump.extra_rows)
         throw OtherTest(where + "clump resolution (row spacing " + num(clump.row_spacing) + ", extra rows " +
                          std::to_string(clump.extra_rows) + ") differs from the calibration's (" +
-                         num(cfg.base.clump.row_spacing) + ", " + std::to_string(cfg.base.clump.extra_rows) +
+                         num(want_clump.row_spacing) + ", " + std::to_string(want_clump.extra_rows) +
                          "; --clump-spacing, --clump-extra-rows)");
 
       // mu_r of the swept pair: the record's rolling-friction table (what the
@@ -878,6 +880,8 @@ std::string calibrationJson(const CalibrationConfig& cfg, const CalibrationResul
   nlohmann::json j;
   j["code_version"] = codeVersion();
   const auto [a, b] = calibratedPair(cfg);
+  const dem::ClumpResolution clump = effectiveClump(calibrationRunConfig(cfg, 0.0, cfg.first_seed));
+  j["clump"] = {{"row_spacing", clump.row_spacing}, {"extra_rows", clump.extra_rows}};
   j["pair"] = {a, b};
   j["shape"] = cfg.pair ? "mix 50:50" : cfg.base.shape;
   j["seeds"] = cfg.base.seeds;

@@ -347,6 +347,13 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   return res;
 }
 
+dem::ClumpResolution effectiveClump(const ReposeConfig& cfg) {
+  bool rows = false;
+  if (cfg.shape == "mix") rows = cfg.mix_ratio.size() == 3 && (cfg.mix_ratio[0] > 0.0 || cfg.mix_ratio[1] > 0.0);
+  else if (const auto s = dem::parseSeedShape(cfg.shape)) rows = *s != dem::SeedShape::Spheroid;
+  return rows ? cfg.clump : dem::ClumpResolution{};
+}
+
 std::string reposeJson(const ReposeConfig& cfg, const ReposeResult& r) {
   nlohmann::json j;
   j["code_version"] = codeVersion();
@@ -359,7 +366,8 @@ std::string reposeJson(const ReposeConfig& cfg, const ReposeResult& r) {
   for (const auto& [a, b, mu] : r.rolling_friction) j["rolling_friction"].push_back({{"pair", {a, b}}, {"mu_r", mu}});
   if (cfg.shape == "mix") j["mix_ratio"] = cfg.mix_ratio;
   j["stiffness_scale"] = cfg.stiffness_scale;
-  j["clump"] = {{"row_spacing", cfg.clump.row_spacing}, {"extra_rows", cfg.clump.extra_rows}};
+  const dem::ClumpResolution clump = effectiveClump(cfg);
+  j["clump"] = {{"row_spacing", clump.row_spacing}, {"extra_rows", clump.extra_rows}};
   j["time_step_s"] = r.time_step;
   j["steps"] = r.steps;
   j["neighbor_rebuilds"] = r.rebuilds;

@@ -58,6 +58,12 @@ struct ReposeConfig {
   bool quiet = false;
 };
 
+/// The clump resolution that shapes this run's seeds: cfg.clump when a
+/// horse-tooth or prism seed can occur (by shape or a positive mix weight),
+/// else the default (spheroids have no rows), so that two runs that differ
+/// only in an ignored setting compare equal.
+dem::ClumpResolution effectiveClump(const ReposeConfig& cfg);
+
 struct ReposeSeries {
   std::vector<double> time, kinetic, potential, mean_speed;  ///< s, J, J, m/s
   std::vector<int> inside, inserted;                         ///< seeds inside the tube, generated so far

@@ -215,14 +215,27 @@ int shapeTemplate(const Reader& r, const toml::table& t, const std::string& path
     r.fail(t.get("shape"), path + ".shape",
            "unknown shape '" + shape_name + "' (expected sphere, horse-tooth, prism, spherical, or a list of [x, y, z, r] spheres)");
   const std::string sizes = r.string(t, path, "sizes", std::string("table1"));
+  // Clump resolution (docs/seeds.md); the spheroid has no rows and ignores it.
+  dem::ClumpResolution clump;
+  clump.row_spacing =
+      r.number(t, path, "clump_spacing", clump.row_spacing,
+               [](double v) { return v >= dem::kMinRowSpacing && v <= dem::kMaxRowSpacing; },
+               "a centre spacing / sphere diameter in [0.1, 1]");
+  clump.extra_rows = static_cast<int>(r.number(
+      t, path, "clump_extra_rows", clump.extra_rows,
+      [](double v) { return v >= 0 && v <= dem::kMaxExtraRows && v == std::floor(v); }, "a whole number in [0, 8]"));
   if (sizes == "table1") {
-    return addTemplate(s, cache, "seed:" + shape_name, [&] {
-      return dem::buildSeed(*shape, dem::tableOneSizes(*shape), std::string(dem::toString(*shape)));
+    std::ostringstream key;
+    key.precision(17);
+    key << "seed:" << shape_name << ":" << clump.row_spacing << ":" << clump.extra_rows;
+    return addTemplate(s, cache, key.str(), [&] {
+      return dem::buildSeed(*shape, dem::tableOneSizes(*shape), std::string(dem::toString(*shape)), clump);
     });
   }
   if (sizes == "sampled") {
     const auto sz = dem::sampleSizes(*shape, rng);
-    return addTemplate(s, cache, "", [&] { return dem::buildSeed(*shape, sz, std::string(dem::toString(*shape))); });
+    return addTemplate(s, cache, "",
+                       [&] { return dem::buildSeed(*shape, sz, std::string(dem::toString(*shape)), clump); });
   }
   r.fail(t.get("sizes"), path + ".sizes", "expected \"table1\" or \"sampled\", got \"" + sizes + "\"");
 }
@@ -256,7 +269,7 @@ dem::Quat readOrientation(const Reader& r, const toml::table& t, const std::stri
 void parseFill(const Reader& r, const toml::table& t, const std::string& path, Scenario& s, TemplateCache& cache,
                dem::Rng& rng) {
   r.checkKeys(t, path, {"shape", "ratio", "count", "material", "box_min", "box_max", "sizes", "radius", "velocity",
-                        "velocity_spread", "random_orientation", "spacing"});
+                        "velocity_spread", "random_orientation", "spacing", "clump_spacing", "clump_extra_rows"});
   const int material = r.material(t, path, s.materials);
   const auto count = static_cast<long>(r.number(t, path, "count", std::nullopt,
                                                 [](double v) { return v >= 1 && v == std::floor(v) && v < 1e8; },
@@ -468,7 +481,7 @@ Scenario parseScenario(const std::string& text, const std::string& name, const s
       const std::string path = "bodies[" + std::to_string(k) + "]";
       const toml::table& t = *bodies->get(k)->as_table();
       r.checkKeys(t, path, {"shape", "radius", "sizes", "material", "position", "velocity", "angular_velocity",
-                            "orientation", "fixed"});
+                            "orientation", "fixed", "clump_spacing", "clump_extra_rows"});
       BodySpec b;
       b.material = r.material(t, path, s.materials);
       b.template_id = bodyTemplate(r, t, path, s, cache, rng);

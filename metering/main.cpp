@@ -326,10 +326,17 @@ int main(int argc, char** argv) {
                      "calibration");
       }
       if (!cal_params_out.empty()) {
-        char note[256];
-        std::snprintf(note, sizeof note, "mu_r(%s, %s) = %.6g, interval [%.6g, %.6g], measured %.3g +- %.3g deg (n = %d)",
-                      pa.c_str(), pb.c_str(), inv.mu_r, inv.low, inv.high, cc.measured.mean, cc.measured.sd,
-                      cc.measured.n);
+        char note[384];
+        const auto clump = metering::effectiveClump(metering::calibrationRunConfig(cc, inv.mu_r, cc.first_seed));
+        char clump_note[128] = "";
+        if (clump != dem::ClumpResolution{})
+          std::snprintf(clump_note, sizeof clump_note,
+                        "; for clumps built with --clump-spacing %.4g --clump-extra-rows %d (use the same)",
+                        clump.row_spacing, clump.extra_rows);
+        std::snprintf(note, sizeof note,
+                      "mu_r(%s, %s) = %.6g, interval [%.6g, %.6g], measured %.3g +- %.3g deg (n = %d)%s", pa.c_str(),
+                      pb.c_str(), inv.mu_r, inv.low, inv.high, cc.measured.mean, cc.measured.sd, cc.measured.n,
+                      clump_note);
         const auto src = cc.base.params.empty()
                              ? std::filesystem::path(SEEDDEM_SOURCE_DIR) / "metering/params/paper.toml"
                              : cc.base.params;

@@ -246,6 +246,59 @@ double flatFaceRoughness(const ClumpTemplate& t, double T) {
   return hmax - hmin;
 }
 
+// The row layout as it was written before ClumpResolution existed (commit
+// bf43f6b), kept here as the reference: the default resolution must build
+// exactly these spheres, in this order, so that every earlier run record is
+// a default-resolution run.
+std::vector<SphereSpec> referenceRows(SeedShape shape, const SeedSizes& s) {
+  std::vector<SphereSpec> out;
+  auto row = [&](double z, double w, double d) {
+    const double span = w - d;
+    if (span < 0.05 * w) {
+      out.push_back({Vec3(0.0, 0.0, z), 0.5 * d});
+      return;
+    }
+    const int n = static_cast<int>(std::ceil(span / (0.6 * d) - 1e-12)) + 1;
+    for (int i = 0; i < n; ++i) out.push_back({Vec3(-0.5 * span + span * i / (n - 1), 0.0, z), 0.5 * d});
+  };
+  if (shape == SeedShape::HorseTooth) {
+    const double T = s.t2;
+    const std::array<double, 5> d{T, T, T, 4.0 / 5.2 * T, 2.0 / 5.2 * T};
+    const double z0 = 0.5 * d[0], z4 = s.h - 0.5 * d[4];
+    for (int k = 0; k < 5; ++k) {
+      const double f = k / 4.0;
+      row(z0 + f * (z4 - z0), s.w2 + (s.w1 - s.w2) * f, d[static_cast<std::size_t>(k)]);
+    }
+  } else {
+    const double d_apex = 0.5 * s.t1;
+    const double z0 = 0.5 * s.t2, z_apex = s.h - 0.5 * d_apex;
+    for (int k = 0; k < 4; ++k) {
+      const double f = k / 3.0;
+      row(z0 + (z_apex - z0) * k / 4.0, s.w2 + (s.w1 - s.w2) * f, s.t2 + (s.t1 - s.t2) * f);
+    }
+    out.push_back({Vec3(0.0, 0.0, z_apex), 0.5 * d_apex});
+  }
+  return out;
+}
+
+TEST(SeedShapes, DefaultResolutionIsTheEarlierLayoutExactly) {
+  Rng rng(7);
+  for (SeedShape shape : {SeedShape::HorseTooth, SeedShape::Prism}) {
+    for (int k = 0; k < 50; ++k) {
+      const SeedSizes sz = k == 0 ? tableOneSizes(shape) : sampleSizes(shape, rng);
+      const ClumpTemplate ref = ClumpTemplate::fromSpheres("ref", referenceRows(shape, sz));
+      const ClumpTemplate got = buildSeed(shape, sz, "ref");
+      ASSERT_EQ(got.spheres.size(), ref.spheres.size());
+      for (std::size_t i = 0; i < ref.spheres.size(); ++i) {
+        EXPECT_EQ(got.spheres[i].center, ref.spheres[i].center) << toString(shape) << " draw " << k << " sphere " << i;
+        EXPECT_EQ(got.spheres[i].radius, ref.spheres[i].radius);
+      }
+      EXPECT_EQ(got.input_centroid, ref.input_centroid);
+      EXPECT_EQ(got.unit_inertia, ref.unit_inertia);
+    }
+  }
+}
+
 TEST(SeedShapes, FinerClumpResolutionKeepsTheBoxAndFlattensTheFace) {
   const std::array<ClumpResolution, 3> levels{{{}, {0.4, 1}, {0.3, 2}}};
   for (SeedShape shape : {SeedShape::HorseTooth, SeedShape::Prism}) {
@@ -280,11 +333,6 @@ TEST(SeedShapes, FinerClumpResolutionKeepsTheBoxAndFlattensTheFace) {
       }
     }
   }
-  // Default resolution is the documented layout, sphere for sphere.
-  const ClumpTemplate a = buildSeed(SeedShape::HorseTooth, tableOneSizes(SeedShape::HorseTooth));
-  const ClumpTemplate b = buildSeed(SeedShape::HorseTooth, tableOneSizes(SeedShape::HorseTooth), {}, ClumpResolution{});
-  ASSERT_EQ(a.spheres.size(), b.spheres.size());
-  for (std::size_t i = 0; i < a.spheres.size(); ++i) EXPECT_EQ(a.spheres[i].center, b.spheres[i].center);
   EXPECT_DOUBLE_EQ(rowValleyDepth(0.6), 0.2);
   EXPECT_THROW(buildSeed(SeedShape::Prism, tableOneSizes(SeedShape::Prism), {}, {0.05, 0}), InputError);
   EXPECT_THROW(buildSeed(SeedShape::Prism, tableOneSizes(SeedShape::Prism), {}, {1.5, 0}), InputError);

@@ -365,6 +365,26 @@ TEST(Calibration, FitsRunRecordsMadeElsewhere) {
     metering::CalibrationConfig fine = c;
     fine.base.clump = {0.4, 1};
     EXPECT_THROW(metering::loadCalibrationRuns(fine, {d / "r1.json"}), dem::InputError);  // default-layout records
+    // Records made at that resolution belong to it.
+    for (int k = 0; k < 2; ++k) {
+      auto rec = runRecord("horse-tooth", 50 + k, 24.0 + k);
+      rec["mu_r"] = 0.001 * (k + 1);
+      rec["clump"] = {{"row_spacing", 0.4}, {"extra_rows", 1}};
+      put(d / ("fine" + std::to_string(k) + ".json"), rec);
+    }
+    const auto fine_runs = metering::loadCalibrationRuns(fine, {d / "fine0.json", d / "fine1.json"});
+    EXPECT_EQ(fine_runs.size(), 2u);
+    EXPECT_THROW(metering::loadCalibrationRuns(c, {d / "fine0.json", d / "fine1.json"}), dem::InputError);
+    std::filesystem::remove(d / "fine0.json");
+    std::filesystem::remove(d / "fine1.json");
+    // Spheroids have no rows: a spherical calibration ignores the setting.
+    metering::ReposeConfig sph;
+    sph.shape = "spherical";
+    sph.clump = {0.4, 1};
+    EXPECT_EQ(metering::effectiveClump(sph), dem::ClumpResolution{});
+    sph.shape = "mix";
+    sph.mix_ratio = {0.0, 1.0, 1.0};
+    EXPECT_EQ(metering::effectiveClump(sph), (dem::ClumpResolution{0.4, 1}));
   }
   other = runRecord("horse-tooth", 99, 25.0);
   other["rolling_friction"] = {{"horse-tooth", 0.1}};

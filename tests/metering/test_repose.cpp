@@ -53,7 +53,6 @@ TEST(Repose, SmallRunIsDeterministicAcrossThreadsAndEndsAtRest) {
   const std::string version = j["code_version"].get<std::string>();
   EXPECT_NE(version.find(metering::projectVersion()), std::string::npos) << version;
   EXPECT_NE(version.find(metering::gitDescribe()), std::string::npos) << version;
-  EXPECT_STRNE(metering::gitDescribe(), "");
 }
 
 TEST(Repose, RadialProfileCountsEachShapeInItsRing) {

@@ -1,5 +1,6 @@
 // Scenario files: the shipped examples parse and run; bad input gives a
 // clear message (file, line, key, what was expected) and exit status 2.
+#include "dem/SeedShapes.hpp"
 #include "metering/Runner.hpp"
 #include "metering/Scenario.hpp"
 
@@ -182,6 +183,25 @@ TEST(Scenario, ShippedChungOoiScenarioRunsAndWritesOutput) {
   for (auto k : c) total += k;
   EXPECT_GT(total, 20);
   EXPECT_EQ(c.back(), 0);
+}
+
+TEST(Scenario, SeedBodiesTakeTheClumpResolution) {
+  // Two horse-tooth bodies, the second at a finer resolution: two templates
+  // with the sphere counts of buildSeed at those settings.
+  std::string text = replaced(kBase, "shape = \"sphere\"\nradius = 0.01", "shape = \"horse-tooth\"");
+  text = replaced(text, "shape = \"sphere\"\nradius = 0.01", "shape = \"horse-tooth\"\nclump_spacing = 0.4\nclump_extra_rows = 1");
+  const auto s = metering::parseScenario(text, "clump.toml");
+  ASSERT_EQ(s.bodies.size(), 2u);
+  const auto& t0 = s.templates[static_cast<size_t>(s.bodies[0].template_id)];
+  const auto& t1 = s.templates[static_cast<size_t>(s.bodies[1].template_id)];
+  const auto sz = dem::tableOneSizes(dem::SeedShape::HorseTooth);
+  EXPECT_EQ(t0.spheres.size(), dem::buildSeed(dem::SeedShape::HorseTooth, sz).spheres.size());
+  EXPECT_EQ(t1.spheres.size(), dem::buildSeed(dem::SeedShape::HorseTooth, sz, {}, {0.4, 1}).spheres.size());
+  EXPECT_NE(t0.spheres.size(), t1.spheres.size());
+  EXPECT_NE(parseError(replaced(text, "clump_spacing = 0.4", "clump_spacing = 2.0")).find("bodies[1].clump_spacing: expected"),
+            std::string::npos);
+  EXPECT_NE(parseError(replaced(text, "clump_extra_rows = 1", "clump_extra_rows = 1.5")).find("bodies[1].clump_extra_rows"),
+            std::string::npos);
 }
 
 TEST(Scenario, FillPlacesNonOverlappingSeedsDeterministically) {
