@@ -688,7 +688,7 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
   std::string skipped;  // why the first record of another test was skipped
   int n_skipped = 0;
   std::map<std::string, int> code_versions;  // records per code_version (records before it have none)
-  const dem::ClumpResolution want_clump = effectiveClump(calibrationRunConfig(cfg, 0.0, cfg.first_seed));
+  const dem::ClumpResolution want_clump = effectiveClump(probe);
   for (const auto& [f, listed] : files) {
     const std::string where = f.string() + ": ";
     nlohmann::json j;
