@@ -2,6 +2,7 @@
 
 #include "dem/SeedShapes.hpp"
 #include "dem/Types.hpp"
+#include "metering/ReposeSummary.hpp"
 #include "metering/Scenario.hpp"
 #include "metering/SvgPlot.hpp"
 #include "metering/Version.hpp"
@@ -611,53 +612,8 @@ struct OtherTest : InputError {
 
 std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
                                                 const std::vector<std::filesystem::path>& from) {
-  namespace fs = std::filesystem;
   validateCalibrationConfig(cfg, /*need_sweep=*/false);
-  struct Input {
-    fs::path file;
-    bool listed;  // found by listing a folder (not named by the user)
-  };
-  std::vector<Input> files;
-  for (const auto& p : from) {
-    std::error_code ec;
-    const auto st = fs::status(p, ec);
-    if (ec && ec != std::errc::no_such_file_or_directory)
-      throw InputError(p.string() + ": cannot read: " + ec.message());
-    if (fs::is_directory(st)) {
-      std::vector<fs::path> in;
-      fs::directory_iterator it(p, ec), end;
-      for (; !ec && it != end; it.increment(ec)) {
-        std::error_code fe;
-        if (it->is_regular_file(fe) && it->path().extension() == ".json") in.push_back(it->path());
-      }
-      if (ec) throw InputError(p.string() + ": cannot list the folder: " + ec.message());
-      if (in.empty()) throw InputError(p.string() + ": no .json run records in this folder");
-      std::sort(in.begin(), in.end());
-      for (auto& f : in) files.push_back({f, true});
-    } else if (fs::is_regular_file(st)) {
-      files.push_back({p, false});
-    } else {
-      throw InputError(p.string() + ": no such file or folder");
-    }
-  }
-  {
-    // A file named twice (its folder and itself) is read once.
-    std::vector<Input> unique;
-    std::vector<fs::path> seen;
-    for (auto& in : files) {
-      std::error_code ec;
-      const fs::path c = fs::weakly_canonical(in.file, ec);
-      const auto at = std::find(seen.begin(), seen.end(), c);
-      if (at != seen.end()) {
-        auto& kept = unique[static_cast<size_t>(at - seen.begin())];
-        kept.listed = kept.listed && in.listed;  // named by the user anywhere: errors are errors
-        continue;
-      }
-      seen.push_back(c);
-      unique.push_back(in);
-    }
-    files = std::move(unique);
-  }
+  const std::vector<RecordFile> files = listRecordFiles(from);
   const auto [pa, pb] = calibratedPair(cfg);
   const auto canonical = [](const std::string& s) {
     const auto k = dem::parseSeedShape(s);

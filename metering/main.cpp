@@ -4,6 +4,7 @@
 //   seeddem timestep SCENARIO.toml          time-step estimates only
 //   seeddem repose [--shape S --seeds N --mu-r X --seed K --json F]   angle-of-repose test
 //   seeddem calibrate repose --shape S --mu-r LIST --measured M --replicates R [--json F]
+//   seeddem summarize repose PATH... [--json F]  tables of repose run records
 //   seeddem mesh repose|seed-meter --dir DIR    parametric device meshes
 // Exit status: 0 success, 2 bad input (message on stderr), 1 internal error,
 // 3 calibration ran but the fit does not reach the measured angle.
@@ -11,6 +12,7 @@
 #include "dem/SeedShapes.hpp"
 #include "geometry/MeshGenerators.hpp"
 #include "metering/Calibration.hpp"
+#include "metering/ReposeSummary.hpp"
 #include "metering/ReposeTest.hpp"
 #include "metering/Runner.hpp"
 #include "metering/Scenario.hpp"
@@ -159,6 +161,19 @@ int main(int argc, char** argv) {
   cal->add_option("--write-params", cal_params_out, "write the parameter file with the calibrated mu_r");
   cal->add_option("--svg", cal_svg, "write the angle-vs-mu_r figure (paper Fig. 10)");
   cal->add_flag("-q,--quiet", cc.quiet, "no progress output");
+
+  // seeddem summarize repose PATH... : replicate tables of run records
+  auto* summarize = app.add_subcommand("summarize", "tables of run records already made (docs/validation.md)");
+  summarize->require_subcommand(1);
+  auto* sum_repose = summarize->add_subcommand(
+      "repose", "group `seeddem repose --json` records by test: mean angle, scatter between piles, lift-speed halvings");
+  std::vector<std::string> sum_from;
+  std::string sum_params, sum_json, sum_shape;
+  sum_repose->add_option("PATH", sum_from, "run records or folders of them")->required();
+  sum_repose->add_option("--shape", sum_shape, "only this shape (horse-tooth | prism | spherical | mix)");
+  sum_repose->add_option("--params", sum_params,
+                         "parameter file the runs without a rolling-friction table used (default the paper's)");
+  sum_repose->add_option("--json", sum_json, "write the tables as JSON");
 
   // seeddem mesh repose|seed-meter --dir DIR [parameters in mm / deg / rpm]
   auto* mesh = app.add_subcommand("mesh", "write the parametric device meshes (STL, mm; docs/geometry.md)");
@@ -342,6 +357,30 @@ int main(int argc, char** argv) {
                              : cc.base.params;
         metering::writeCalibratedParams(src, cal_params_out, pa, pb, inv.mu_r, note);
         std::printf("wrote %s\n", cal_params_out.c_str());
+      }
+    } else if (*summarize) {
+      checkWritable(sum_json);
+      std::vector<std::filesystem::path> from(sum_from.begin(), sum_from.end());
+      auto records = metering::readReposeRecords(from, sum_params);
+      if (!sum_shape.empty()) {
+        std::string want = sum_shape;
+        if (want != "mix") {
+          const auto k = dem::parseSeedShape(want);
+          if (!k) throw dem::InputError("--shape '" + sum_shape + "': expected horse-tooth, prism, spherical or mix");
+          want = std::string(dem::toString(*k));
+        }
+        std::erase_if(records, [&](const metering::ReposeRecord& r) { return r.shape != want; });
+        if (records.empty()) throw dem::InputError("summarize: no " + want + " records among the files given");
+      }
+      const auto groups = metering::groupReposeRecords(records);
+      const auto halvings = metering::liftSpeedHalvings(records, groups);
+      std::cout << metering::summaryMarkdown(records, groups, halvings);
+      if (std::any_of(records.begin(), records.end(), [](const auto& r) { return r.rolling_from_params; }))
+        std::cout << "\nRecords without a rolling-friction table take it from the parameter file"
+                  << (sum_params.empty() ? " (the paper's)" : " " + sum_params) << " and their mu_r key.\n";
+      if (!sum_json.empty()) {
+        std::ofstream(sum_json) << metering::summaryJson(records, groups, halvings);
+        std::printf("wrote %s\n", sum_json.c_str());
       }
     } else if (*mesh) {
       if (*mesh_repose) {

@@ -1,0 +1,415 @@
+#include "metering/ReposeSummary.hpp"
+
+#include "dem/Types.hpp"
+#include "metering/ReposeTest.hpp"
+
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <numeric>
+
+namespace seeddem::metering {
+namespace {
+
+using dem::InputError;
+namespace fs = std::filesystem;
+
+/// Equal to a relative 1e-9: values typed by hand against values computed.
+bool same(double a, double b) { return std::abs(a - b) <= 1e-9 * std::max(std::abs(a), std::abs(b)); }
+
+std::string fmt(const char* f, double v) {
+  char b[48];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+/// A file in a folder that is JSON but not a repose record: skipped there.
+struct NotARecord : InputError {
+  using InputError::InputError;
+};
+
+const char* kShapes[3] = {"horse-tooth", "prism", "spherical"};  // order of mix_ratio
+
+/// Shapes that occur in the test.
+std::vector<std::string> presentShapes(const ReposeRecord& r) {
+  if (r.shape != "mix") return {r.shape};
+  std::vector<std::string> out;
+  for (size_t k = 0; k < 3; ++k)
+    if (r.mix_ratio[k] > 0.0) out.emplace_back(kShapes[k]);
+  return out;
+}
+
+bool sameTest(const ReposeRecord& a, const ReposeRecord& b, bool ignore_lift_speed) {
+  if (a.shape != b.shape || a.seeds != b.seeds || !same(a.stiffness_scale, b.stiffness_scale)) return false;
+  if (!ignore_lift_speed && !same(a.lift_speed, b.lift_speed)) return false;
+  if (!same(a.clump.row_spacing, b.clump.row_spacing) || a.clump.extra_rows != b.clump.extra_rows) return false;
+  if (a.mix_ratio.size() != b.mix_ratio.size()) return false;
+  for (size_t k = 0; k < a.mix_ratio.size(); ++k)
+    if (!same(a.mix_ratio[k], b.mix_ratio[k])) return false;
+  if (a.rolling_friction.size() != b.rolling_friction.size()) return false;
+  for (size_t k = 0; k < a.rolling_friction.size(); ++k) {
+    const auto& [x, y, u] = a.rolling_friction[k];
+    const auto& [p, q, w] = b.rolling_friction[k];
+    if (x != p || y != q || !same(u, w)) return false;
+  }
+  return true;
+}
+
+/// Appends pieces one by one (GCC 12 warns falsely on "literal" + std::string).
+template <class... T>
+void add(std::string& s, const T&... pieces) {
+  (s.append(pieces), ...);
+}
+
+std::string label(const ReposeRecord& r) {
+  std::string s = r.shape;
+  if (r.shape == "mix") {
+    s += ' ';
+    for (size_t k = 0; k < 3; ++k) add(s, k ? ":" : "", fmt("%.4g", 100.0 * r.mix_ratio[k]));
+    s += " %";
+  }
+  s += ", mu_r";
+  for (const auto& [a, b, mu] : r.rolling_friction) {
+    if (r.shape != "mix") add(s, " ", fmt("%.4g", mu));
+    else add(s, " ", a, ":", b, " ", fmt("%.4g", mu));
+  }
+  add(s, ", lift ", fmt("%.4g", r.lift_speed), " m/s");
+  if (r.seeds != 1000) add(s, ", ", std::to_string(r.seeds), " seeds");
+  if (!same(r.stiffness_scale, 1.0)) add(s, ", stiffness x ", fmt("%.4g", r.stiffness_scale));
+  const dem::ClumpResolution def;
+  if (!same(r.clump.row_spacing, def.row_spacing) || r.clump.extra_rows != def.extra_rows)
+    add(s, ", clump ", fmt("%.3g", r.clump.row_spacing), "/", std::to_string(r.clump.extra_rows));
+  return s;
+}
+
+}  // namespace
+
+ReposeRecord readReposeRecord(const fs::path& file, const fs::path& params) {
+  const std::string where = file.string() + ": ";
+  nlohmann::json j;
+  {
+    std::ifstream in(file);
+    if (!in) throw InputError(where + "cannot read: " + std::strerror(errno));
+    try {
+      j = nlohmann::json::parse(in);
+    } catch (const std::exception& e) {
+      throw NotARecord(where + "not a JSON run record: " + e.what());
+    }
+  }
+  if (!j.is_object()) throw NotARecord(where + "not a JSON run record (expected an object)");
+  if (j.contains("sweep")) throw NotARecord(where + "a calibration summary, not a run record");
+  for (const char* key : {"shape", "seed", "seeds", "lift_speed_m_s", "settled", "angle_deg"})
+    if (!j.contains(key))
+      throw NotARecord(where + "key '" + key + "' missing (expected a `seeddem repose --json` record)");
+  auto need = [&](const char* key, bool ok, const char* what) {
+    if (!ok) throw InputError(where + "key '" + key + "': expected " + what + ", got " + j[key].dump());
+  };
+  auto number = [&](const char* key, double fallback) {
+    if (!j.contains(key)) return fallback;
+    need(key, j[key].is_number(), "a number");
+    return j[key].get<double>();
+  };
+  ReposeRecord r;
+  r.file = file.string();
+  need("shape", j["shape"].is_string(), "a shape name");
+  need("seed", j["seed"].is_number_unsigned(), "a non-negative integer");
+  need("seeds", j["seeds"].is_number_integer() && j["seeds"].get<long>() > 0, "a positive integer");
+  need("lift_speed_m_s", j["lift_speed_m_s"].is_number() && j["lift_speed_m_s"].get<double>() > 0.0,
+       "a positive number [m/s]");
+  need("settled", j["settled"].is_boolean(), "true or false");
+  need("angle_deg", j["angle_deg"].is_number() || j["angle_deg"].is_null(), "a number or null");
+  const std::string shape = j["shape"].get<std::string>();
+  if (shape == "mix") {
+    r.shape = "mix";
+    if (!j.contains("mix_ratio")) throw InputError(where + "key 'mix_ratio' missing (a mix record needs its ratio)");
+    need("mix_ratio", j["mix_ratio"].is_array() && j["mix_ratio"].size() == 3, "three weights");
+    for (const auto& w : j["mix_ratio"]) {
+      need("mix_ratio", w.is_number() && w.get<double>() >= 0.0, "three non-negative weights");
+      r.mix_ratio.push_back(w.get<double>());
+    }
+    const double sum = std::accumulate(r.mix_ratio.begin(), r.mix_ratio.end(), 0.0);
+    need("mix_ratio", sum > 0.0, "weights with a positive sum");
+    for (double& w : r.mix_ratio) w /= sum;
+  } else {
+    const auto k = dem::parseSeedShape(shape);
+    need("shape", k.has_value(), "horse-tooth, prism, spherical or mix");
+    r.shape = std::string(dem::toString(*k));
+  }
+  r.seeds = j["seeds"].get<long>();
+  r.seed = j["seed"].get<std::uint64_t>();
+  r.lift_speed = j["lift_speed_m_s"].get<double>();
+  r.stiffness_scale = number("stiffness_scale", 1.0);
+  r.settled = j["settled"].get<bool>();
+  if (j["angle_deg"].is_number()) r.angle_deg = j["angle_deg"].get<double>();
+  r.side_sd_deg = number("angle_sd_deg", 0.0);
+  r.height_mm = number("pile_height_mm", 0.0);
+  r.radius_mm = number("pile_radius_mm", 0.0);
+  r.wall_time_s = number("wall_time_s", 0.0);
+  r.steps = static_cast<long>(number("steps", 0.0));
+  if (j.contains("clump")) {
+    const auto& c = j["clump"];
+    need("clump",
+         c.is_object() && c.contains("row_spacing") && c["row_spacing"].is_number() && c.contains("extra_rows") &&
+             c["extra_rows"].is_number_integer(),
+         "{\"row_spacing\": number, \"extra_rows\": integer}");
+    r.clump = {c["row_spacing"].get<double>(), c["extra_rows"].get<int>()};
+  }
+  r.code_version = j.contains("code_version") && j["code_version"].is_string() ? j["code_version"].get<std::string>()
+                                                                               : std::string("not recorded");
+
+  // Rolling friction: the record's table (what the run used), else the
+  // parameter file's with the record's "mu_r" applied (what the run did).
+  std::vector<std::tuple<std::string, std::string, double>> table;
+  if (j.contains("rolling_friction")) {
+    need("rolling_friction", j["rolling_friction"].is_array(), "a list");
+    for (const auto& e : j["rolling_friction"]) {
+      if (!e.is_object() || !e.contains("pair") || !e["pair"].is_array() || e["pair"].size() != 2 ||
+          !e["pair"][0].is_string() || !e["pair"][1].is_string() || !e.contains("mu_r") || !e["mu_r"].is_number())
+        throw InputError(where + "key 'rolling_friction': expected entries {\"pair\": [A, B], \"mu_r\": X}, got " +
+                         e.dump());
+      table.emplace_back(e["pair"][0].get<std::string>(), e["pair"][1].get<std::string>(), e["mu_r"].get<double>());
+    }
+  } else {
+    ReposeConfig cfg;
+    cfg.shape = r.shape;
+    if (r.shape == "mix") cfg.mix_ratio = j["mix_ratio"].get<std::vector<double>>();
+    cfg.params = params;
+    if (j.contains("mu_r")) cfg.mu_r = number("mu_r", 0.0);
+    table = rollingFrictionTable(reposeMaterials(cfg));
+    r.rolling_from_params = true;
+  }
+  const auto present = presentShapes(r);
+  auto in = [&](const std::string& s) { return std::find(present.begin(), present.end(), s) != present.end(); };
+  for (auto [a, b, mu] : table) {
+    const auto ka = dem::parseSeedShape(a), kb = dem::parseSeedShape(b);
+    if (ka) a = std::string(dem::toString(*ka));
+    if (kb) b = std::string(dem::toString(*kb));
+    if (b < a) std::swap(a, b);
+    if (in(a) && in(b)) r.rolling_friction.emplace_back(a, b, mu);
+  }
+  std::sort(r.rolling_friction.begin(), r.rolling_friction.end());
+  return r;
+}
+
+std::vector<RecordFile> listRecordFiles(const std::vector<fs::path>& from) {
+  std::vector<RecordFile> files;
+  for (const auto& p : from) {
+    std::error_code ec;
+    const auto st = fs::status(p, ec);
+    if (ec && ec != std::errc::no_such_file_or_directory)
+      throw InputError(p.string() + ": cannot read: " + ec.message());
+    if (fs::is_directory(st)) {
+      std::vector<fs::path> in;
+      fs::directory_iterator it(p, ec), end;
+      for (; !ec && it != end; it.increment(ec)) {
+        std::error_code fe;
+        if (it->is_regular_file(fe) && it->path().extension() == ".json") in.push_back(it->path());
+      }
+      if (ec) throw InputError(p.string() + ": cannot list the folder: " + ec.message());
+      if (in.empty()) throw InputError(p.string() + ": no .json run records in this folder");
+      std::sort(in.begin(), in.end());
+      for (auto& f : in) files.push_back({f, true});
+    } else if (fs::is_regular_file(st)) {
+      files.push_back({p, false});
+    } else {
+      throw InputError(p.string() + ": no such file or folder");
+    }
+  }
+  std::vector<RecordFile> unique;
+  std::vector<fs::path> seen;
+  for (auto& in : files) {
+    std::error_code ec;
+    const fs::path c = fs::weakly_canonical(in.file, ec);
+    const auto at = std::find(seen.begin(), seen.end(), c);
+    if (at != seen.end()) {
+      auto& kept = unique[static_cast<size_t>(at - seen.begin())];
+      kept.listed = kept.listed && in.listed;  // named by the user anywhere: errors are errors
+      continue;
+    }
+    seen.push_back(c);
+    unique.push_back(in);
+  }
+  return unique;
+}
+
+std::vector<ReposeRecord> readReposeRecords(const std::vector<fs::path>& from, const fs::path& params) {
+  std::vector<ReposeRecord> out;
+  for (const auto& [f, listed] : listRecordFiles(from)) {
+    try {
+      out.push_back(readReposeRecord(f, params));
+    } catch (const NotARecord& e) {
+      if (!listed) throw;
+      spdlog::warn("summarize: skipped {}", e.what());
+    }
+  }
+  if (out.empty()) throw InputError("summarize: no repose run records found");
+  return out;
+}
+
+std::vector<ReposeGroup> groupReposeRecords(const std::vector<ReposeRecord>& records) {
+  std::vector<ReposeGroup> groups;
+  for (size_t i = 0; i < records.size(); ++i) {
+    auto it = std::find_if(groups.begin(), groups.end(),
+                           [&](const ReposeGroup& g) { return sameTest(records[g.members.front()], records[i], false); });
+    if (it == groups.end()) {
+      groups.push_back({});
+      groups.back().label = label(records[i]);
+      it = groups.end() - 1;
+    }
+    it->members.push_back(i);
+  }
+  for (auto& g : groups) {
+    std::stable_sort(g.members.begin(), g.members.end(),
+                     [&](size_t a, size_t b) { return records[a].seed < records[b].seed; });
+    std::vector<double> a;
+    double side = 0.0, h = 0.0, rad = 0.0;
+    for (size_t m : g.members) {
+      const auto& r = records[m];
+      g.settled += r.settled ? 1 : 0;
+      if (!r.angle_deg) continue;
+      a.push_back(*r.angle_deg);
+      side += r.side_sd_deg;
+      h += r.height_mm;
+      rad += r.radius_mm;
+    }
+    g.measured = static_cast<int>(a.size());
+    if (a.empty()) continue;
+    const double n = static_cast<double>(a.size());
+    g.mean_deg = std::accumulate(a.begin(), a.end(), 0.0) / n;
+    g.side_sd_deg = side / n;
+    g.height_mm = h / n;
+    g.radius_mm = rad / n;
+    if (a.size() >= 2) {
+      double ss = 0.0;
+      for (double x : a) ss += (x - g.mean_deg) * (x - g.mean_deg);
+      g.sd_deg = std::sqrt(ss / (n - 1.0));
+      g.se_deg = *g.sd_deg / std::sqrt(n);
+    }
+  }
+  return groups;
+}
+
+std::vector<LiftSpeedHalving> liftSpeedHalvings(const std::vector<ReposeRecord>& records,
+                                                const std::vector<ReposeGroup>& groups) {
+  std::vector<LiftSpeedHalving> out;
+  for (size_t f = 0; f < groups.size(); ++f)
+    for (size_t s = 0; s < groups.size(); ++s) {
+      const auto& fr = records[groups[f].members.front()];
+      const auto& sr = records[groups[s].members.front()];
+      if (f == s || groups[f].measured == 0 || groups[s].measured == 0) continue;
+      if (!sameTest(fr, sr, true) || std::abs(sr.lift_speed - 0.5 * fr.lift_speed) > 1e-6 * fr.lift_speed) continue;
+      LiftSpeedHalving h;
+      h.fast = f;
+      h.slow = s;
+      h.change_deg = groups[s].mean_deg - groups[f].mean_deg;
+      // Pooled sd between piles of the two groups (each with n - 1 degrees of freedom).
+      double ss = 0.0, dof = 0.0;
+      for (const auto* g : {&groups[f], &groups[s]})
+        if (g->sd_deg) {
+          ss += *g->sd_deg * *g->sd_deg * (g->measured - 1);
+          dof += g->measured - 1;
+        }
+      if (dof > 0.0) {
+        h.scatter_deg = std::sqrt(ss / dof);
+        h.change_se_deg = *h.scatter_deg * std::sqrt(1.0 / groups[f].measured + 1.0 / groups[s].measured);
+        h.quasi_static = std::abs(h.change_deg) < *h.scatter_deg;
+      }
+      for (size_t a : groups[f].members)
+        for (size_t b : groups[s].members) h.shared_fills = h.shared_fills || records[a].seed == records[b].seed;
+      out.push_back(h);
+    }
+  return out;
+}
+
+std::string summaryMarkdown(const std::vector<ReposeRecord>& records, const std::vector<ReposeGroup>& groups,
+                            const std::vector<LiftSpeedHalving>& halvings) {
+  auto opt = [](const std::optional<double>& v, const char* f) { return v ? fmt(f, *v) : std::string("—"); };
+  std::string s =
+      "| test | piles | random seeds | angle mean | sd between piles | se | mean side sd | height | base radius | at rest |\n"
+      "|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& g : groups) {
+    std::string seeds;
+    for (size_t m : g.members) add(seeds, seeds.empty() ? "" : ", ", std::to_string(records[m].seed));
+    const std::string none = "—";
+    add(s, "| ", g.label, " | ", std::to_string(g.members.size()), " | ", seeds, " | ",
+        g.measured ? fmt("%.2f°", g.mean_deg) : none, " | ", opt(g.sd_deg, "%.2f°"), " | ", opt(g.se_deg, "%.2f°"),
+        " | ", g.measured ? fmt("%.2f°", g.side_sd_deg) : none, " | ", g.measured ? fmt("%.1f mm", g.height_mm) : none,
+        " | ", g.measured ? fmt("%.1f mm", g.radius_mm) : none, " | ", std::to_string(g.settled), "/",
+        std::to_string(g.members.size()), " |\n");
+  }
+  if (!halvings.empty()) {
+    s += "\nLift speed halved (criterion: |change| < pooled sd between piles):\n\n"
+         "| test | fast → slow | change | pooled sd | se of change | verdict |\n|---|---|---|---|---|---|\n";
+    for (const auto& h : halvings) {
+      const auto& fr = records[groups[h.fast].members.front()];
+      const auto& sr = records[groups[h.slow].members.front()];
+      std::string verdict = !h.quasi_static ? "no verdict (one pile per speed)"
+                            : *h.quasi_static ? "quasi-static"
+                                              : "speed-dependent";
+      if (h.shared_fills) verdict += "; some piles share a fill";
+      add(s, "| ", groups[h.slow].label, " | ", fmt("%.4g", fr.lift_speed), " → ", fmt("%.4g", sr.lift_speed),
+          " m/s | ", fmt("%+.2f°", h.change_deg), " | ", opt(h.scatter_deg, "%.2f°"), " | ",
+          opt(h.change_se_deg, "%.2f°"), " | ", verdict, " |\n");
+    }
+  }
+  return s;
+}
+
+std::string summaryJson(const std::vector<ReposeRecord>& records, const std::vector<ReposeGroup>& groups,
+                        const std::vector<LiftSpeedHalving>& halvings) {
+  auto opt = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
+  nlohmann::json j;
+  j["records"] = records.size();
+  j["groups"] = nlohmann::json::array();
+  for (const auto& g : groups) {
+    const auto& r0 = records[g.members.front()];
+    nlohmann::json e{{"test", g.label},
+                     {"shape", r0.shape},
+                     {"seeds", r0.seeds},
+                     {"lift_speed_m_s", r0.lift_speed},
+                     {"stiffness_scale", r0.stiffness_scale},
+                     {"clump", {{"row_spacing", r0.clump.row_spacing}, {"extra_rows", r0.clump.extra_rows}}},
+                     {"piles", g.members.size()},
+                     {"measured", g.measured},
+                     {"settled", g.settled},
+                     {"angle_mean_deg", g.measured ? nlohmann::json(g.mean_deg) : nlohmann::json(nullptr)},
+                     {"angle_sd_deg", opt(g.sd_deg)},
+                     {"angle_se_deg", opt(g.se_deg)},
+                     {"side_sd_mean_deg", g.measured ? nlohmann::json(g.side_sd_deg) : nlohmann::json(nullptr)},
+                     {"pile_height_mean_mm", g.measured ? nlohmann::json(g.height_mm) : nlohmann::json(nullptr)},
+                     {"pile_radius_mean_mm", g.measured ? nlohmann::json(g.radius_mm) : nlohmann::json(nullptr)}};
+    if (r0.shape == "mix") e["mix_fractions"] = r0.mix_ratio;
+    for (const auto& [a, b, mu] : r0.rolling_friction) e["rolling_friction"].push_back({{"pair", {a, b}}, {"mu_r", mu}});
+    for (size_t m : g.members) {
+      const auto& r = records[m];
+      e["runs"].push_back({{"file", r.file},
+                           {"seed", r.seed},
+                           {"angle_deg", opt(r.angle_deg)},
+                           {"settled", r.settled},
+                           {"rolling_friction_from_params", r.rolling_from_params},
+                           {"code_version", r.code_version}});
+    }
+    j["groups"].push_back(e);
+  }
+  j["lift_speed_halvings"] = nlohmann::json::array();
+  for (const auto& h : halvings)
+    j["lift_speed_halvings"].push_back({{"fast_group", h.fast},
+                                        {"slow_group", h.slow},
+                                        {"fast_m_s", records[groups[h.fast].members.front()].lift_speed},
+                                        {"slow_m_s", records[groups[h.slow].members.front()].lift_speed},
+                                        {"change_deg", h.change_deg},
+                                        {"pooled_sd_deg", opt(h.scatter_deg)},
+                                        {"change_se_deg", opt(h.change_se_deg)},
+                                        {"shared_fills", h.shared_fills},
+                                        {"quasi_static", h.quasi_static ? nlohmann::json(*h.quasi_static)
+                                                                        : nlohmann::json(nullptr)}});
+  return j.dump(2) + "\n";
+}
+
+}  // namespace seeddem::metering

@@ -1,0 +1,109 @@
+#pragma once
+// Tables of repose run records (`seeddem repose --json`): the records are
+// grouped by the test they ran (everything recorded except the random seed),
+// and each group gets the mean angle, the scatter between its piles and its
+// standard error. Groups that differ only in the lift speed by a factor of
+// two are compared against the replicate scatter: the lift-speed criterion of
+// docs/validation.md as a command (`seeddem summarize repose`).
+#include "dem/SeedShapes.hpp"
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <tuple>
+#include <vector>
+
+namespace seeddem::metering {
+
+/// What one repose record says about its test and its pile.
+struct ReposeRecord {
+  std::string file;
+  std::string shape;               ///< canonical name, or "mix"
+  std::vector<double> mix_ratio;   ///< fractions (sum 1) for a mix, empty otherwise
+  long seeds = 0;
+  std::uint64_t seed = 0;
+  double lift_speed = 0.0;         ///< [m/s]
+  double stiffness_scale = 1.0;
+  dem::ClumpResolution clump;      ///< the default for records without the key
+  /// Seed-seed rolling friction of the pairs that can occur in this test
+  /// (both shapes present), as (a, b, mu_r) with a <= b, sorted.
+  std::vector<std::tuple<std::string, std::string, double>> rolling_friction;
+  /// True when the record has no table and it was taken from the parameter
+  /// file (with its "mu_r" key applied): right for runs made with that file.
+  bool rolling_from_params = false;
+  std::optional<double> angle_deg;  ///< empty when the run could not measure a pile
+  double side_sd_deg = 0.0;         ///< spread over the sides of this one pile
+  double height_mm = 0.0, radius_mm = 0.0;
+  bool settled = false;
+  long steps = 0;
+  double wall_time_s = 0.0;
+  std::string code_version;         ///< "not recorded" for records before the key
+};
+
+/// A JSON file to read as a run record; `listed` when it was found by
+/// listing a folder (skip what is not a record) rather than named (an error).
+struct RecordFile {
+  std::filesystem::path file;
+  bool listed = false;
+};
+
+/// The record files of files and folders (every *.json of a folder, sorted),
+/// each once: a file named and also found in a named folder counts as named.
+/// Throws dem::InputError for a missing path or a folder without .json files.
+std::vector<RecordFile> listRecordFiles(const std::vector<std::filesystem::path>& from);
+
+/// Reads one record. Throws dem::InputError naming the file and the key for
+/// anything that is not a `seeddem repose --json` record. `params` resolves
+/// the rolling friction of records without a table (empty = the paper file).
+ReposeRecord readReposeRecord(const std::filesystem::path& file, const std::filesystem::path& params = {});
+
+/// Reads record files and folders of them (every *.json, sorted). In a
+/// folder, calibration summaries and files that are not run records are
+/// skipped with a warning; a file named on its own must be a record. A file
+/// named twice is read once.
+std::vector<ReposeRecord> readReposeRecords(const std::vector<std::filesystem::path>& from,
+                                            const std::filesystem::path& params = {});
+
+/// Records of one test: the same shape (and mix), seed count, lift speed,
+/// stiffness, clump and rolling friction.
+struct ReposeGroup {
+  std::vector<size_t> members;  ///< indices into the records, by random seed
+  std::string label;            ///< e.g. "horse-tooth, mu_r 0.0042, lift 0.01 m/s"
+  int measured = 0;             ///< members with an angle
+  double mean_deg = 0.0;        ///< mean of the pile angles
+  std::optional<double> sd_deg; ///< sd between piles (n - 1), when two or more
+  std::optional<double> se_deg; ///< sd / sqrt(n)
+  double side_sd_deg = 0.0;     ///< mean of the piles' own side sd
+  double height_mm = 0.0, radius_mm = 0.0;  ///< means
+  int settled = 0;
+};
+
+/// Groups in order of first appearance; members sorted by random seed.
+std::vector<ReposeGroup> groupReposeRecords(const std::vector<ReposeRecord>& records);
+
+/// Two groups that differ only in the lift speed, the slow one at half the
+/// speed of the fast one: does halving change the angle by less than the
+/// replicate scatter?
+struct LiftSpeedHalving {
+  size_t fast = 0, slow = 0;       ///< group indices
+  double change_deg = 0.0;         ///< mean(slow) - mean(fast)
+  std::optional<double> scatter_deg;  ///< pooled sd between piles of the two groups
+  std::optional<double> change_se_deg;  ///< standard error of the change
+  bool shared_fills = false;       ///< some random seeds occur in both: those pairs share the fill
+  /// |change| < scatter; empty when neither group has two piles.
+  std::optional<bool> quasi_static;
+};
+
+std::vector<LiftSpeedHalving> liftSpeedHalvings(const std::vector<ReposeRecord>& records,
+                                                const std::vector<ReposeGroup>& groups);
+
+/// Markdown tables (groups, then the halvings) for the terminal and docs.
+std::string summaryMarkdown(const std::vector<ReposeRecord>& records, const std::vector<ReposeGroup>& groups,
+                            const std::vector<LiftSpeedHalving>& halvings);
+
+/// The same as JSON.
+std::string summaryJson(const std::vector<ReposeRecord>& records, const std::vector<ReposeGroup>& groups,
+                        const std::vector<LiftSpeedHalving>& halvings);
+
+}  // namespace seeddem::metering

@@ -1,0 +1,215 @@
+// Tables of repose run records (`seeddem summarize repose`): grouping by
+// test, statistics against hand computations, the lift-speed halving
+// criterion both ways, and errors for files that are not records.
+#include "metering/ReposeSummary.hpp"
+#include "metering/ReposeTest.hpp"
+
+#include "dem/Types.hpp"
+
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+using namespace seeddem;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path tempDir(const std::string& name) {
+  auto d = fs::temp_directory_path() / ("seeddem_sum_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+/// The paper file's rolling-friction table as a record writes it.
+nlohmann::json paperTable(const std::string& shape = "horse-tooth") {
+  metering::ReposeConfig cfg;
+  cfg.shape = shape;
+  nlohmann::json t = nlohmann::json::array();
+  for (const auto& [a, b, mu] : metering::rollingFrictionTable(metering::reposeMaterials(cfg)))
+    t.push_back({{"pair", {a, b}}, {"mu_r", mu}});
+  return t;
+}
+
+nlohmann::json record(const std::string& shape, std::uint64_t seed, double lift, double angle) {
+  return {{"shape", shape},        {"seed", seed},        {"seeds", 1000},           {"lift_speed_m_s", lift},
+          {"settled", true},       {"angle_deg", angle},  {"angle_sd_deg", 1.0},     {"pile_height_mm", 50.0},
+          {"pile_radius_mm", 100.0}, {"stiffness_scale", 1.0}, {"steps", 1000}, {"wall_time_s", 10.0}};
+}
+
+void write(const fs::path& f, const nlohmann::json& j) { std::ofstream(f) << j.dump(); }
+
+struct Analysis {
+  std::vector<metering::ReposeRecord> recs;
+  std::vector<metering::ReposeGroup> groups;
+  std::vector<metering::LiftSpeedHalving> halvings;
+};
+
+Analysis analyse(const fs::path& dir) {
+  Analysis a;
+  a.recs = metering::readReposeRecords({dir});
+  a.groups = metering::groupReposeRecords(a.recs);
+  a.halvings = metering::liftSpeedHalvings(a.recs, a.groups);
+  return a;
+}
+
+}  // namespace
+
+TEST(ReposeSummary, GroupsRecordsOfOneTestAndComputesTheScatterBetweenPiles) {
+  const auto d = tempDir("group");
+  // Three horse-tooth piles of one test: one record carries the paper table,
+  // one only "mu_r" (the paper value), one nothing (older records): all
+  // three used the same rolling friction and belong together.
+  auto a = record("horse-tooth", 2, 0.01, 27.0);
+  a["rolling_friction"] = paperTable();
+  auto b = record("horse-tooth", 1, 0.01, 25.0);
+  b["mu_r"] = 0.0042;
+  auto c = record("horse-tooth", 3, 0.01, 29.0);
+  // A pair that cannot occur in a horse-tooth pile differs: still the same test.
+  auto t = paperTable();
+  for (auto& e : t)
+    if (e["pair"][0] == "prism" && e["pair"][1] == "prism") e["mu_r"] = 0.5;
+  c["rolling_friction"] = t;
+  write(d / "a.json", a);
+  write(d / "b.json", b);
+  write(d / "c.json", c);
+  // Other tests: another mu_r, another clump, another shape.
+  auto e = record("horse-tooth", 4, 0.01, 30.0);
+  e["mu_r"] = 0.0;
+  write(d / "e.json", e);
+  auto f = record("horse-tooth", 1, 0.01, 28.0);
+  f["clump"] = {{"row_spacing", 0.4}, {"extra_rows", 1}};
+  write(d / "f.json", f);
+  write(d / "g.json", record("spheroid", 1, 0.01, 21.0));
+  // A calibration summary in the folder is skipped.
+  write(d / "summary.json", nlohmann::json{{"sweep", nlohmann::json::array()}, {"mu_r", 0.004}});
+
+  const auto recs = metering::readReposeRecords({d});
+  ASSERT_EQ(recs.size(), 6u);
+  const auto groups = metering::groupReposeRecords(recs);
+  ASSERT_EQ(groups.size(), 4u);
+  const auto& g = groups[0];
+  ASSERT_EQ(g.members.size(), 3u);
+  EXPECT_EQ(recs[g.members[0]].seed, 1u);  // sorted by random seed
+  EXPECT_EQ(recs[g.members[2]].seed, 3u);
+  EXPECT_DOUBLE_EQ(g.mean_deg, 27.0);
+  ASSERT_TRUE(g.sd_deg && g.se_deg);
+  EXPECT_NEAR(*g.sd_deg, 2.0, 1e-12);  // sqrt((4 + 0 + 4) / 2)
+  EXPECT_NEAR(*g.se_deg, 2.0 / std::sqrt(3.0), 1e-12);
+  EXPECT_EQ(g.settled, 3);
+  EXPECT_EQ(g.label, "horse-tooth, mu_r 0.0042, lift 0.01 m/s");
+  EXPECT_FALSE(groups[1].sd_deg);  // one pile: no scatter
+  EXPECT_NE(groups[2].label.find("clump 0.4/1"), std::string::npos);
+  EXPECT_EQ(recs[groups[3].members[0]].shape, "spherical");  // canonical name
+  fs::remove_all(d);
+}
+
+TEST(ReposeSummary, LiftSpeedHalvingComparesTheChangeWithThePooledScatter) {
+  const auto d = tempDir("halving");
+  // Fast: 25, 27, 29 (sd 2). Slow: 27.5 and 29.5 (sd sqrt(2)): change +1.5,
+  // pooled sd sqrt((2*4 + 1*2) / 3) = sqrt(10/3) = 1.826 > 1.5: quasi-static.
+  write(d / "f1.json", record("prism", 1, 0.01, 25.0));
+  write(d / "f2.json", record("prism", 2, 0.01, 27.0));
+  write(d / "f3.json", record("prism", 3, 0.01, 29.0));
+  write(d / "s1.json", record("prism", 1, 0.005, 27.5));
+  write(d / "s2.json", record("prism", 7, 0.005, 29.5));
+  // A third speed that is not half of either: no comparison with it.
+  write(d / "o.json", record("prism", 9, 0.003, 40.0));
+  auto h = analyse(d).halvings;
+  ASSERT_EQ(h.size(), 1u);
+  EXPECT_NEAR(h[0].change_deg, 1.5, 1e-12);
+  ASSERT_TRUE(h[0].scatter_deg && h[0].quasi_static && h[0].change_se_deg);
+  EXPECT_NEAR(*h[0].scatter_deg, std::sqrt(10.0 / 3.0), 1e-12);
+  EXPECT_NEAR(*h[0].change_se_deg, std::sqrt(10.0 / 3.0) * std::sqrt(1.0 / 3.0 + 1.0 / 2.0), 1e-12);
+  EXPECT_TRUE(*h[0].quasi_static);
+  EXPECT_TRUE(h[0].shared_fills);  // seed 1 at both speeds
+
+  // The slow piles 4 degrees higher: speed-dependent.
+  write(d / "s1.json", record("prism", 1, 0.005, 31.0));
+  write(d / "s2.json", record("prism", 7, 0.005, 31.0));
+  h = analyse(d).halvings;
+  ASSERT_EQ(h.size(), 1u);
+  EXPECT_NEAR(h[0].change_deg, 4.0, 1e-12);
+  EXPECT_FALSE(*h[0].quasi_static);
+
+  // One pile per speed: no verdict.
+  const auto one = tempDir("halving_one");
+  write(one / "a.json", record("prism", 1, 0.01, 25.0));
+  write(one / "b.json", record("prism", 2, 0.005, 25.1));
+  const auto a = analyse(one);
+  ASSERT_EQ(a.halvings.size(), 1u);
+  EXPECT_FALSE(a.halvings[0].quasi_static.has_value());
+  EXPECT_FALSE(a.halvings[0].shared_fills);
+  EXPECT_NE(metering::summaryMarkdown(a.recs, a.groups, a.halvings).find("no verdict"), std::string::npos);
+  fs::remove_all(d);
+  fs::remove_all(one);
+}
+
+TEST(ReposeSummary, MixRecordsKeepTheirInterShapePairs) {
+  const auto d = tempDir("mix");
+  auto a = record("mix", 1, 0.01, 26.0);
+  a["mix_ratio"] = {50.0, 50.0, 0.0};
+  a["rolling_friction"] = paperTable("mix");
+  auto b = a;
+  b["seed"] = 2;
+  b["mix_ratio"] = {1.0, 1.0, 0.0};  // the same fractions
+  auto c = a;
+  c["seed"] = 3;
+  for (auto& e : c["rolling_friction"])
+    if (e["pair"][0] == "horse-tooth" && e["pair"][1] == "prism") e["mu_r"] = 0.02;  // the swept pair differs
+  auto e = a;
+  e["seed"] = 4;
+  for (auto& x : e["rolling_friction"])
+    if (x["pair"][0] == "prism" && x["pair"][1] == "spherical") x["mu_r"] = 0.5;  // no spherical seeds
+  write(d / "a.json", a);
+  write(d / "b.json", b);
+  write(d / "c.json", c);
+  write(d / "e.json", e);
+  const auto recs = metering::readReposeRecords({d});
+  const auto groups = metering::groupReposeRecords(recs);
+  ASSERT_EQ(groups.size(), 2u);
+  EXPECT_EQ(groups[0].members.size(), 3u);  // a, b, e
+  EXPECT_EQ(recs[groups[1].members[0]].seed, 3u);
+  EXPECT_EQ(recs[groups[0].members[0]].rolling_friction.size(), 3u);  // hh, hp, pp
+  EXPECT_NE(groups[0].label.find("50:50:0 %"), std::string::npos);
+  fs::remove_all(d);
+}
+
+TEST(ReposeSummary, ErrorsNameTheFileAndTheKey) {
+  const auto d = tempDir("errors");
+  auto bad = record("horse-tooth", 1, 0.01, 25.0);
+  bad.erase("lift_speed_m_s");
+  write(d / "bad.json", bad);
+  try {
+    metering::readReposeRecords({d / "bad.json"});
+    FAIL() << "expected an error";
+  } catch (const dem::InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("bad.json"), std::string::npos) << m;
+    EXPECT_NE(m.find("lift_speed_m_s"), std::string::npos) << m;
+  }
+  // In a folder the same file is skipped; with nothing else there, nothing is found.
+  EXPECT_THROW(metering::readReposeRecords({d}), dem::InputError);
+  auto wrong = record("horse-tooth", 1, 0.01, 25.0);
+  wrong["seeds"] = "many";
+  write(d / "wrong.json", wrong);
+  try {
+    metering::readReposeRecords({d});  // a record with a bad value is an error even in a folder
+    FAIL() << "expected an error";
+  } catch (const dem::InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("wrong.json"), std::string::npos) << m;
+    EXPECT_NE(m.find("'seeds'"), std::string::npos) << m;
+  }
+  write(d / "summary.json", nlohmann::json{{"sweep", nlohmann::json::array()}});
+  EXPECT_THROW(metering::readReposeRecords({d / "summary.json"}), dem::InputError);  // named: an error
+  EXPECT_THROW(metering::readReposeRecords({d / "none"}), dem::InputError);
+  fs::remove_all(d);
+}
