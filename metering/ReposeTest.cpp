@@ -398,9 +398,18 @@ std::string reposeJson(const ReposeConfig& cfg, const ReposeResult& r) {
       if (r.shapes[b] == s) d.push_back(r.radial_distance[b] * 1e3);
     if (d.empty()) continue;
     std::sort(d.begin(), d.end());
-    radial[s] = {{"count", d.size()},
-                 {"mean_mm", std::accumulate(d.begin(), d.end(), 0.0) / static_cast<double>(d.size())},
-                 {"median_mm", d[d.size() / 2]}};
+    const double n = static_cast<double>(d.size());
+    const double mean = std::accumulate(d.begin(), d.end(), 0.0) / n;
+    double ss = 0.0;
+    for (double x : d) ss += (x - mean) * (x - mean);
+    radial[s] = {{"count", d.size()}, {"mean_mm", mean}, {"median_mm", d[d.size() / 2]}};
+    if (d.size() >= 2) {
+      // Spread of the seeds' distances and the standard error of their mean
+      // (seeds taken as independent: a lower bound on the true error).
+      const double sd = std::sqrt(ss / (n - 1.0));
+      radial[s]["sd_mm"] = sd;
+      radial[s]["se_mm"] = sd / std::sqrt(n);
+    }
   }
   j["radial_distance"] = radial;
   const RadialProfile prof = radialProfile(r);

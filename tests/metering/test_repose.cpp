@@ -69,4 +69,17 @@ TEST(Repose, RadialProfileCountsEachShapeInItsRing) {
   EXPECT_DOUBLE_EQ(p.fraction(2, 1), 1.0);
   EXPECT_DOUBLE_EQ(p.fraction(0, 2), 0.5);
   EXPECT_THROW(metering::radialProfile(r, 0.0), dem::InputError);
+
+  // The record's per-shape distances: spherical at 4 and 5.1 mm, mean 4.55,
+  // sd |5.1 - 4| / sqrt(2) = 0.7778 mm, se sd / sqrt(2) = 0.55 mm; a shape
+  // with one seed has no spread.
+  metering::ReposeConfig cfg;
+  cfg.shape = "mix";
+  const auto j = nlohmann::json::parse(metering::reposeJson(cfg, r));
+  const auto& sph = j["radial_distance"]["spherical"];
+  EXPECT_EQ(sph["count"], 2);
+  EXPECT_NEAR(sph["mean_mm"].get<double>(), 4.55, 1e-9);
+  EXPECT_NEAR(sph["sd_mm"].get<double>(), 1.1 / std::sqrt(2.0), 1e-9);
+  EXPECT_NEAR(sph["se_mm"].get<double>(), 0.55, 1e-9);
+  EXPECT_FALSE(j["radial_distance"]["prism"].contains("sd_mm"));
 }
