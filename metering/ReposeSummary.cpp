@@ -181,7 +181,11 @@ ReposeRecord readReposeRecord(const fs::path& file, const fs::path& params) {
     if (r.shape == "mix") cfg.mix_ratio = j["mix_ratio"].get<std::vector<double>>();
     cfg.params = params;
     if (j.contains("mu_r")) cfg.mu_r = number("mu_r", 0.0);
-    table = rollingFrictionTable(reposeMaterials(cfg));
+    try {
+      table = rollingFrictionTable(reposeMaterials(cfg));
+    } catch (const InputError& e) {
+      throw InputError(where + "no rolling_friction table; taking it from the parameter file failed: " + e.what());
+    }
     r.rolling_from_params = true;
   }
   const auto present = presentShapes(r);
@@ -272,7 +276,7 @@ std::vector<ReposeGroup> groupReposeRecords(const std::vector<ReposeRecord>& rec
     for (size_t m : g.members) {
       const auto& r = records[m];
       g.settled += r.settled ? 1 : 0;
-      if (!r.angle_deg) continue;
+      if (!r.angle_deg || !r.settled) continue;  // a pile still moving is not a repose angle
       a.push_back(*r.angle_deg);
       side += r.side_sd_deg;
       h += r.height_mm;
@@ -318,10 +322,17 @@ std::vector<LiftSpeedHalving> liftSpeedHalvings(const std::vector<ReposeRecord>&
       if (dof > 0.0) {
         h.scatter_deg = std::sqrt(ss / dof);
         h.change_se_deg = *h.scatter_deg * std::sqrt(1.0 / groups[f].measured + 1.0 / groups[s].measured);
-        h.quasi_static = std::abs(h.change_deg) < *h.scatter_deg;
+        h.within_scatter = std::abs(h.change_deg) < *h.scatter_deg;
+        h.resolved = std::abs(h.change_deg) > 2.0 * *h.change_se_deg;
       }
       for (size_t a : groups[f].members)
-        for (size_t b : groups[s].members) h.shared_fills = h.shared_fills || records[a].seed == records[b].seed;
+        for (size_t b : groups[s].members) {
+          const auto &ra = records[a], &rb = records[b];
+          if (ra.seed != rb.seed || !ra.angle_deg || !rb.angle_deg || !ra.settled || !rb.settled) continue;
+          h.paired_change_deg += *rb.angle_deg - *ra.angle_deg;
+          ++h.paired;
+        }
+      if (h.paired > 0) h.paired_change_deg /= h.paired;
       out.push_back(h);
     }
   return out;
@@ -344,18 +355,22 @@ std::string summaryMarkdown(const std::vector<ReposeRecord>& records, const std:
         std::to_string(g.members.size()), " |\n");
   }
   if (!halvings.empty()) {
-    s += "\nLift speed halved (criterion: |change| < pooled sd between piles):\n\n"
-         "| test | fast → slow | change | pooled sd | se of change | verdict |\n|---|---|---|---|---|---|\n";
+    s += "\nLift speed halved (criterion: |change| < pooled sd between piles; resolved: |change| > 2 se):\n\n"
+         "| test | fast → slow | change | pooled sd | se of change | verdict | same-fill pairs |\n"
+         "|---|---|---|---|---|---|---|\n";
     for (const auto& h : halvings) {
       const auto& fr = records[groups[h.fast].members.front()];
       const auto& sr = records[groups[h.slow].members.front()];
-      std::string verdict = !h.quasi_static ? "no verdict (one pile per speed)"
-                            : *h.quasi_static ? "quasi-static"
-                                              : "speed-dependent";
-      if (h.shared_fills) verdict += "; some piles share a fill";
+      std::string verdict = "no verdict (one pile per speed)";
+      if (h.within_scatter) {
+        verdict = *h.within_scatter ? "within the scatter" : "beyond the scatter";
+        verdict += *h.resolved ? ", change resolved" : ", change not resolved";
+      }
+      const std::string pairs =
+          h.paired ? std::to_string(h.paired) + ": mean " + fmt("%+.2f°", h.paired_change_deg) : std::string("none");
       add(s, "| ", groups[h.slow].label, " | ", fmt("%.4g", fr.lift_speed), " → ", fmt("%.4g", sr.lift_speed),
           " m/s | ", fmt("%+.2f°", h.change_deg), " | ", opt(h.scatter_deg, "%.2f°"), " | ",
-          opt(h.change_se_deg, "%.2f°"), " | ", verdict, " |\n");
+          opt(h.change_se_deg, "%.2f°"), " | ", verdict, " | ", pairs, " |\n");
     }
   }
   return s;
@@ -406,9 +421,12 @@ std::string summaryJson(const std::vector<ReposeRecord>& records, const std::vec
                                         {"change_deg", h.change_deg},
                                         {"pooled_sd_deg", opt(h.scatter_deg)},
                                         {"change_se_deg", opt(h.change_se_deg)},
-                                        {"shared_fills", h.shared_fills},
-                                        {"quasi_static", h.quasi_static ? nlohmann::json(*h.quasi_static)
-                                                                        : nlohmann::json(nullptr)}});
+                                        {"within_scatter", h.within_scatter ? nlohmann::json(*h.within_scatter)
+                                                                            : nlohmann::json(nullptr)},
+                                        {"resolved", h.resolved ? nlohmann::json(*h.resolved) : nlohmann::json(nullptr)},
+                                        {"same_fill_pairs", h.paired},
+                                        {"same_fill_change_deg",
+                                         h.paired ? nlohmann::json(h.paired_change_deg) : nlohmann::json(nullptr)}});
   return j.dump(2) + "\n";
 }
 

@@ -70,7 +70,7 @@ std::vector<ReposeRecord> readReposeRecords(const std::vector<std::filesystem::p
 struct ReposeGroup {
   std::vector<size_t> members;  ///< indices into the records, by random seed
   std::string label;            ///< e.g. "horse-tooth, mu_r 0.0042, lift 0.01 m/s"
-  int measured = 0;             ///< members with an angle
+  int measured = 0;             ///< members at rest with an angle: the statistics use these only
   double mean_deg = 0.0;        ///< mean of the pile angles
   std::optional<double> sd_deg; ///< sd between piles (n - 1), when two or more
   std::optional<double> se_deg; ///< sd / sqrt(n)
@@ -84,15 +84,21 @@ std::vector<ReposeGroup> groupReposeRecords(const std::vector<ReposeRecord>& rec
 
 /// Two groups that differ only in the lift speed, the slow one at half the
 /// speed of the fast one: does halving change the angle by less than the
-/// replicate scatter?
+/// replicate scatter (the criterion of docs/validation.md), and is the
+/// change resolved against its own standard error?
 struct LiftSpeedHalving {
   size_t fast = 0, slow = 0;       ///< group indices
-  double change_deg = 0.0;         ///< mean(slow) - mean(fast)
-  std::optional<double> scatter_deg;  ///< pooled sd between piles of the two groups
+  double change_deg = 0.0;         ///< mean(slow) - mean(fast), piles at rest
+  std::optional<double> scatter_deg;    ///< pooled sd between piles of the two groups
   std::optional<double> change_se_deg;  ///< standard error of the change
-  bool shared_fills = false;       ///< some random seeds occur in both: those pairs share the fill
-  /// |change| < scatter; empty when neither group has two piles.
-  std::optional<bool> quasi_static;
+  /// |change| < pooled sd; empty when neither group has two piles.
+  std::optional<bool> within_scatter;
+  /// |change| > 2 se: the change itself is resolved; empty as above.
+  std::optional<bool> resolved;
+  /// Random seeds at both speeds share the fill (the lift starts from the
+  /// same state): their mean paired change, and how many pairs.
+  int paired = 0;
+  double paired_change_deg = 0.0;
 };
 
 std::vector<LiftSpeedHalving> liftSpeedHalvings(const std::vector<ReposeRecord>& records,

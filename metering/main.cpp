@@ -379,7 +379,9 @@ int main(int argc, char** argv) {
         std::cout << "\nRecords without a rolling-friction table take it from the parameter file"
                   << (sum_params.empty() ? " (the paper's)" : " " + sum_params) << " and their mu_r key.\n";
       if (!sum_json.empty()) {
-        std::ofstream(sum_json) << metering::summaryJson(records, groups, halvings);
+        std::ofstream out(sum_json);
+        out << metering::summaryJson(records, groups, halvings);
+        if (!out.flush()) throw dem::InputError(sum_json + ": cannot write this file");
         std::printf("wrote %s\n", sum_json.c_str());
       }
     } else if (*mesh) {

@@ -114,7 +114,9 @@ TEST(ReposeSummary, GroupsRecordsOfOneTestAndComputesTheScatterBetweenPiles) {
 TEST(ReposeSummary, LiftSpeedHalvingComparesTheChangeWithThePooledScatter) {
   const auto d = tempDir("halving");
   // Fast: 25, 27, 29 (sd 2). Slow: 27.5 and 29.5 (sd sqrt(2)): change +1.5,
-  // pooled sd sqrt((2*4 + 1*2) / 3) = sqrt(10/3) = 1.826 > 1.5: quasi-static.
+  // pooled sd sqrt((2*4 + 1*2) / 3) = sqrt(10/3) = 1.826 > 1.5: within the
+  // scatter; se of the change 1.826 sqrt(1/3 + 1/2) = 1.667, so 1.5 < 2 se:
+  // not resolved. Seed 1 is at both speeds: one same-fill pair, +2.5.
   write(d / "f1.json", record("prism", 1, 0.01, 25.0));
   write(d / "f2.json", record("prism", 2, 0.01, 27.0));
   write(d / "f3.json", record("prism", 3, 0.01, 29.0));
@@ -125,31 +127,66 @@ TEST(ReposeSummary, LiftSpeedHalvingComparesTheChangeWithThePooledScatter) {
   auto h = analyse(d).halvings;
   ASSERT_EQ(h.size(), 1u);
   EXPECT_NEAR(h[0].change_deg, 1.5, 1e-12);
-  ASSERT_TRUE(h[0].scatter_deg && h[0].quasi_static && h[0].change_se_deg);
+  ASSERT_TRUE(h[0].scatter_deg && h[0].within_scatter && h[0].change_se_deg && h[0].resolved);
   EXPECT_NEAR(*h[0].scatter_deg, std::sqrt(10.0 / 3.0), 1e-12);
   EXPECT_NEAR(*h[0].change_se_deg, std::sqrt(10.0 / 3.0) * std::sqrt(1.0 / 3.0 + 1.0 / 2.0), 1e-12);
-  EXPECT_TRUE(*h[0].quasi_static);
-  EXPECT_TRUE(h[0].shared_fills);  // seed 1 at both speeds
+  EXPECT_TRUE(*h[0].within_scatter);
+  EXPECT_FALSE(*h[0].resolved);
+  EXPECT_EQ(h[0].paired, 1);
+  EXPECT_NEAR(h[0].paired_change_deg, 2.5, 1e-12);
 
-  // The slow piles 4 degrees higher: speed-dependent.
-  write(d / "s1.json", record("prism", 1, 0.005, 31.0));
-  write(d / "s2.json", record("prism", 7, 0.005, 31.0));
+  // The slow piles 6 degrees higher: beyond the scatter and resolved
+  // (pooled sd sqrt(8/3) = 1.633, se 1.633 sqrt(5/6) = 1.491, 6 > 2.98).
+  write(d / "s1.json", record("prism", 1, 0.005, 33.0));
+  write(d / "s2.json", record("prism", 7, 0.005, 33.0));
   h = analyse(d).halvings;
   ASSERT_EQ(h.size(), 1u);
-  EXPECT_NEAR(h[0].change_deg, 4.0, 1e-12);
-  EXPECT_FALSE(*h[0].quasi_static);
+  EXPECT_NEAR(h[0].change_deg, 6.0, 1e-12);
+  EXPECT_FALSE(*h[0].within_scatter);
+  EXPECT_TRUE(*h[0].resolved);
 
-  // One pile per speed: no verdict.
+  // One slow pile against three fast ones: the scatter comes from the fast
+  // group alone; 2.5 > sd 2 but < 2 se = 2 * 2 * sqrt(1/3 + 1) = 4.62.
+  fs::remove(d / "s2.json");
+  write(d / "s1.json", record("prism", 1, 0.005, 29.5));
+  h = analyse(d).halvings;
+  ASSERT_EQ(h.size(), 1u);
+  EXPECT_NEAR(*h[0].scatter_deg, 2.0, 1e-12);
+  EXPECT_FALSE(*h[0].within_scatter);
+  EXPECT_FALSE(*h[0].resolved);
+
+  // One pile per speed: no verdict, and no shared fill.
   const auto one = tempDir("halving_one");
   write(one / "a.json", record("prism", 1, 0.01, 25.0));
   write(one / "b.json", record("prism", 2, 0.005, 25.1));
   const auto a = analyse(one);
   ASSERT_EQ(a.halvings.size(), 1u);
-  EXPECT_FALSE(a.halvings[0].quasi_static.has_value());
-  EXPECT_FALSE(a.halvings[0].shared_fills);
+  EXPECT_FALSE(a.halvings[0].within_scatter.has_value());
+  EXPECT_EQ(a.halvings[0].paired, 0);
   EXPECT_NE(metering::summaryMarkdown(a.recs, a.groups, a.halvings).find("no verdict"), std::string::npos);
   fs::remove_all(d);
   fs::remove_all(one);
+}
+
+TEST(ReposeSummary, PilesNotAtRestAreCountedButLeftOutOfTheStatistics) {
+  const auto d = tempDir("unsettled");
+  write(d / "a.json", record("spherical", 1, 0.01, 21.0));
+  write(d / "b.json", record("spherical", 2, 0.01, 23.0));
+  auto c = record("spherical", 3, 0.01, 40.0);
+  c["settled"] = false;  // hit the time limit
+  write(d / "c.json", c);
+  auto e = record("spherical", 4, 0.01, 0.0);
+  e["angle_deg"] = nullptr;  // no pile to measure
+  write(d / "e.json", e);
+  const auto a = analyse(d);
+  ASSERT_EQ(a.groups.size(), 1u);
+  const auto& g = a.groups[0];
+  EXPECT_EQ(g.members.size(), 4u);
+  EXPECT_EQ(g.measured, 2);
+  EXPECT_EQ(g.settled, 3);
+  EXPECT_DOUBLE_EQ(g.mean_deg, 22.0);
+  EXPECT_NEAR(*g.sd_deg, std::sqrt(2.0), 1e-12);
+  fs::remove_all(d);
 }
 
 TEST(ReposeSummary, MixRecordsKeepTheirInterShapePairs) {
