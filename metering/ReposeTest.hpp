@@ -31,9 +31,11 @@ struct ReposeConfig {
   std::uint64_t seed = 1;
   /// Lift speed [m/s]. Default 0.01 m/s: for spherical seeds halving it
   /// changes the angle by 0.4 deg (less than the replicate sd), doubling it
-  /// lowers it by 3.3 deg; for horse-tooth seeds one fill gave +3.3 deg at
-  /// 0.005 and +0.5 deg at 0.02, not resolved against their replicate
-  /// scatter (docs/validation.md, lift-speed study).
+  /// lowers it by 3.3 deg. For horse-tooth seeds halving it raises the mean
+  /// of three same-fill piles by 1.7 deg, more than their pooled sd (1.2 deg)
+  /// and with a 3.5x smaller scatter at 0.005: 0.01 m/s is not quasi-static
+  /// for clumps; use 0.005 for clump calibrations (docs/validation.md,
+  /// lift-speed study, which says why the default has not moved yet).
   double lift_speed = 0.01;
   double fill_bottom = 0.30;       ///< [m] insertion slab inside the tube (paper: 300 mm above the floor)
   double fill_top = 0.39;          ///< [m]
