@@ -384,14 +384,7 @@ std::string runKey(const ReposeConfig& c) {
   k["angle"] = {c.angle.azimuths, c.angle.pixel, c.angle.band_low, c.angle.band_high, c.angle.min_points,
                 c.angle.min_height_diameters};
   // Input files by content (FNV-1a 64 of the bytes).
-  auto digest = [](const std::filesystem::path& p) {
-    std::ifstream f(p, std::ios::binary);
-    std::uint64_t h = 1469598103934665603ull;
-    for (char ch; f.get(ch);) h = (h ^ static_cast<unsigned char>(ch)) * 1099511628211ull;
-    char b[24];
-    std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
-    return std::string(b);
-  };
+  const auto& digest = fileDigest;
   const auto src = std::filesystem::path(SEEDDEM_SOURCE_DIR);
   k["params"] = digest(c.params.empty() ? src / "metering/params/paper.toml" : c.params);
   k["cylinder"] = digest(c.cylinder.empty() ? src / "meshes/repose/cylinder.stl" : c.cylinder);
@@ -645,6 +638,7 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
   int n_skipped = 0;
   std::map<std::string, int> code_versions;  // records per code_version (records before it have none)
   const dem::ClumpResolution want_clump = effectiveClump(probe);
+  const std::string want_scenario = reposeScenarioDigest(probe);
   for (const auto& [f, listed] : files) {
     const std::string where = f.string() + ": ";
     nlohmann::json j;
@@ -752,6 +746,15 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
             throw OtherTest(where + "mu_r(" + x + ", " + y + ") " + num(v) + ", but this calibration fixes it at " +
                              num(e) + " (parameter file, --mu-r-pair)");
         }
+      }
+      // The rest of the scenario (parameter file, tube, fill, rest criterion,
+      // angle settings); records made before the key are taken as the defaults.
+      if (j.contains("scenario_digest")) {
+        need("scenario_digest", j["scenario_digest"].is_string(), "a digest string");
+        if (j["scenario_digest"].get<std::string>() != want_scenario)
+          throw OtherTest(where + "scenario_digest " + j["scenario_digest"].get<std::string>() +
+                           " differs from the calibration's " + want_scenario +
+                           " (parameter file, tube, fill, rest criterion or angle settings; see its \"scenario\")");
       }
       const std::uint64_t seed = j["seed"].get<std::uint64_t>();
       if (j.contains("run_key")) {

@@ -52,6 +52,7 @@ bool sameTest(const ReposeRecord& a, const ReposeRecord& b, bool ignore_lift_spe
   if (a.mix_ratio.size() != b.mix_ratio.size()) return false;
   for (size_t k = 0; k < a.mix_ratio.size(); ++k)
     if (!same(a.mix_ratio[k], b.mix_ratio[k])) return false;
+  if (a.scenario_digest != b.scenario_digest) return false;
   if (a.rolling_friction.size() != b.rolling_friction.size()) return false;
   for (size_t k = 0; k < a.rolling_friction.size(); ++k) {
     const auto& [x, y, u] = a.rolling_friction[k];
@@ -85,6 +86,7 @@ std::string label(const ReposeRecord& r) {
   const dem::ClumpResolution def;
   if (!same(r.clump.row_spacing, def.row_spacing) || r.clump.extra_rows != def.extra_rows)
     add(s, ", clump ", fmt("%.3g", r.clump.row_spacing), "/", std::to_string(r.clump.extra_rows));
+  if (!r.default_scenario) add(s, ", scenario ", r.scenario_digest.substr(0, 8));
   return s;
 }
 
@@ -162,6 +164,19 @@ ReposeRecord readReposeRecord(const fs::path& file, const fs::path& params) {
   }
   r.code_version = j.contains("code_version") && j["code_version"].is_string() ? j["code_version"].get<std::string>()
                                                                                : std::string("not recorded");
+
+  // Scenario: the record's digest, else that of the defaults with `params`.
+  ReposeConfig defaults;
+  defaults.params = params;
+  const std::string default_digest = reposeScenarioDigest(defaults);
+  if (j.contains("scenario_digest")) {
+    need("scenario_digest", j["scenario_digest"].is_string(), "a digest string");
+    r.scenario_digest = j["scenario_digest"].get<std::string>();
+    r.scenario_recorded = true;
+  } else {
+    r.scenario_digest = default_digest;
+  }
+  r.default_scenario = r.scenario_digest == default_digest;
 
   // Rolling friction: the record's table (what the run used), else the
   // parameter file's with the record's "mu_r" applied (what the run did).
@@ -390,6 +405,7 @@ std::string summaryJson(const std::vector<ReposeRecord>& records, const std::vec
                      {"lift_speed_m_s", r0.lift_speed},
                      {"stiffness_scale", r0.stiffness_scale},
                      {"clump", {{"row_spacing", r0.clump.row_spacing}, {"extra_rows", r0.clump.extra_rows}}},
+                     {"scenario_digest", r0.scenario_digest},
                      {"piles", g.members.size()},
                      {"measured", g.measured},
                      {"settled", g.settled},
@@ -408,6 +424,7 @@ std::string summaryJson(const std::vector<ReposeRecord>& records, const std::vec
                            {"angle_deg", opt(r.angle_deg)},
                            {"settled", r.settled},
                            {"rolling_friction_from_params", r.rolling_from_params},
+                           {"scenario_recorded", r.scenario_recorded},
                            {"code_version", r.code_version}});
     }
     j["groups"].push_back(e);

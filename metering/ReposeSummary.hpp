@@ -1,6 +1,7 @@
 #pragma once
 // Tables of repose run records (`seeddem repose --json`): the records are
-// grouped by the test they ran (everything recorded except the random seed),
+// grouped by the test they ran (everything recorded except the random seed,
+// the time limit and the run's bookkeeping),
 // and each group gets the mean angle, the scatter between its piles and its
 // standard error. Groups that differ only in the lift speed by a factor of
 // two are compared against the replicate scatter: the lift-speed criterion of
@@ -39,6 +40,12 @@ struct ReposeRecord {
   long steps = 0;
   double wall_time_s = 0.0;
   std::string code_version;         ///< "not recorded" for records before the key
+  /// The rest of the test (reposeScenarioDigest: parameter file, tube, fill,
+  /// rest criterion, angle settings). Records before the key are taken to
+  /// have run the defaults with the parameter file given to the reader.
+  std::string scenario_digest;
+  bool scenario_recorded = false;
+  bool default_scenario = true;     ///< digest equals that of the defaults (label shows it otherwise)
 };
 
 /// A JSON file to read as a run record; `listed` when it was found by
@@ -66,7 +73,7 @@ std::vector<ReposeRecord> readReposeRecords(const std::vector<std::filesystem::p
                                             const std::filesystem::path& params = {});
 
 /// Records of one test: the same shape (and mix), seed count, lift speed,
-/// stiffness, clump and rolling friction.
+/// stiffness, clump, rolling friction and scenario digest.
 struct ReposeGroup {
   std::vector<size_t> members;  ///< indices into the records, by random seed
   std::string label;            ///< e.g. "horse-tooth, mu_r 0.0042, lift 0.01 m/s"

@@ -18,6 +18,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <numeric>
 
 namespace seeddem::metering {
@@ -347,6 +348,50 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   return res;
 }
 
+namespace {
+std::uint64_t fnv1a(std::uint64_t h, unsigned char c) { return (h ^ c) * 1099511628211ull; }
+std::string hex16(std::uint64_t h) {
+  char b[24];
+  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
+  return b;
+}
+constexpr std::uint64_t kFnvBasis = 1469598103934665603ull;
+}  // namespace
+
+std::string fileDigest(const std::filesystem::path& file) {
+  std::ifstream f(file, std::ios::binary);
+  if (!f) return "unreadable";
+  std::uint64_t h = kFnvBasis;
+  for (char ch; f.get(ch);) h = fnv1a(h, static_cast<unsigned char>(ch));
+  return hex16(h);
+}
+
+std::string reposeScenario(const ReposeConfig& c) {
+  nlohmann::json k;
+  k["params"] = fileDigest(c.params.empty() ? sourcePath("metering/params/paper.toml") : c.params);
+  k["tube_mesh"] = fileDigest(c.cylinder.empty() ? sourcePath("meshes/repose/cylinder.stl") : c.cylinder);
+  k["tube_inner_radius_m"] = c.tube_inner_radius;
+  k["fill_m"] = {c.fill_bottom, c.fill_top};
+  k["rate_per_s"] = c.rate;
+  k["insert_speed_m_s"] = c.insert_speed;
+  k["rest_speed_m_s"] = c.rest_speed;
+  k["settle_limit_s"] = c.settle_limit;
+  k["clearance_m"] = c.clearance;
+  k["time_step_s"] = c.time_step ? nlohmann::json(*c.time_step) : nlohmann::json("recommended");
+  k["angle"] = {{"azimuths", c.angle.azimuths},
+                {"pixel_m", c.angle.pixel},
+                {"band", {c.angle.band_low, c.angle.band_high}},
+                {"min_points", c.angle.min_points},
+                {"min_height_diameters", c.angle.min_height_diameters}};
+  return k.dump();  // keys sorted: canonical
+}
+
+std::string reposeScenarioDigest(const ReposeConfig& cfg) {
+  std::uint64_t h = kFnvBasis;
+  for (char ch : reposeScenario(cfg)) h = fnv1a(h, static_cast<unsigned char>(ch));
+  return hex16(h);
+}
+
 dem::ClumpResolution effectiveClump(const ReposeConfig& cfg) {
   bool rows = false;
   if (cfg.shape == "mix") rows = cfg.mix_ratio.size() == 3 && (cfg.mix_ratio[0] > 0.0 || cfg.mix_ratio[1] > 0.0);
@@ -368,6 +413,9 @@ std::string reposeJson(const ReposeConfig& cfg, const ReposeResult& r) {
   j["stiffness_scale"] = cfg.stiffness_scale;
   const dem::ClumpResolution clump = effectiveClump(cfg);
   j["clump"] = {{"row_spacing", clump.row_spacing}, {"extra_rows", clump.extra_rows}};
+  j["scenario"] = nlohmann::json::parse(reposeScenario(cfg));
+  j["scenario_digest"] = reposeScenarioDigest(cfg);
+  j["time_limit_s"] = cfg.time_limit;
   j["time_step_s"] = r.time_step;
   j["steps"] = r.steps;
   j["neighbor_rebuilds"] = r.rebuilds;

@@ -123,6 +123,23 @@ RadialProfile radialProfile(const ReposeResult& r, double bin = 0.005);
 std::vector<std::string> writeReposeFigures(const std::filesystem::path& dir, const ReposeConfig& cfg,
                                             const ReposeResult& r);
 
+/// FNV-1a 64 of a file's bytes as 16 hex digits ("unreadable" when it
+/// cannot be read): input files named by content, not by path.
+std::string fileDigest(const std::filesystem::path& file);
+
+/// The settings that shape a pile but that a run record's other keys do not
+/// carry, as canonical JSON text: the parameter file and tube mesh (by
+/// content), tube radius, fill slab, rate and insertion speed, rest and
+/// settle criteria, tube clearance, a fixed time step, and the angle
+/// measurement. Left out: what the record carries on its own (shape, mix,
+/// seeds, random seed, lift speed, stiffness, clump, rolling friction) and
+/// what does not change a settled pile (time limit, skin, threads, sampling,
+/// output). Two runs with the same scenario and the same recorded keys ran
+/// the same test.
+std::string reposeScenario(const ReposeConfig& cfg);
+/// FNV-1a 64 of reposeScenario(cfg), 16 hex digits (the record's scenario_digest).
+std::string reposeScenarioDigest(const ReposeConfig& cfg);
+
 /// Machine-readable summary (issue 4 keys: angle_deg, angle_sd_deg, angles_deg,
 /// pile_height_mm, pile_radius_mm, settled, settle_time_s, seeds, steps, wall_time_s, ...).
 std::string reposeJson(const ReposeConfig& cfg, const ReposeResult& r);

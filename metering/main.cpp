@@ -378,6 +378,11 @@ int main(int argc, char** argv) {
       if (std::any_of(records.begin(), records.end(), [](const auto& r) { return r.rolling_from_params; }))
         std::cout << "\nRecords without a rolling-friction table take it from the parameter file"
                   << (sum_params.empty() ? " (the paper's)" : " " + sum_params) << " and their mu_r key.\n";
+      if (const auto legacy = std::count_if(records.begin(), records.end(),
+                                            [](const auto& r) { return !r.scenario_recorded; }))
+        std::cout << "\n" << legacy << " of " << records.size()
+                  << " records have no scenario digest (made before the key): taken as the default fill, tube, rest "
+                     "criterion and angle settings with that parameter file.\n";
       if (!sum_json.empty()) {
         std::ofstream out(sum_json);
         out << metering::summaryJson(records, groups, halvings);

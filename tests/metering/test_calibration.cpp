@@ -389,6 +389,22 @@ TEST(Calibration, FitsRunRecordsMadeElsewhere) {
   other = runRecord("horse-tooth", 99, 25.0);
   other["rolling_friction"] = {{"horse-tooth", 0.1}};
   refused(other, "rolling_friction");
+  // Another scenario (here a slower fill) is another test; the default's digest is this one.
+  {
+    metering::ReposeConfig slower = c.base;
+    slower.rate = 250.0;
+    other = runRecord("horse-tooth", 99, 25.0);
+    other["scenario_digest"] = metering::reposeScenarioDigest(slower);
+    refused(other, "scenario_digest");
+    other["scenario_digest"] = 5;
+    refused(other, "scenario_digest");
+    other = runRecord("horse-tooth", 99, 25.0);
+    other["mu_r"] = 0.003;
+    other["scenario_digest"] = metering::reposeScenarioDigest(c.base);
+    put(d / "same_scenario.json", other);
+    EXPECT_EQ(metering::loadCalibrationRuns(c, {d}).size(), pts.size() + 1);
+    std::filesystem::remove(d / "same_scenario.json");
+  }
   {
     const auto f = d / "broken.json";
     std::ofstream(f) << "{\"shape\": ";

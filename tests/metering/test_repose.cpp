@@ -10,6 +10,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
 using namespace seeddem;
 
 namespace {
@@ -82,4 +87,54 @@ TEST(Repose, RadialProfileCountsEachShapeInItsRing) {
   EXPECT_NEAR(sph["sd_mm"].get<double>(), 1.1 / std::sqrt(2.0), 1e-9);
   EXPECT_NEAR(sph["se_mm"].get<double>(), 0.55, 1e-9);
   EXPECT_FALSE(j["radial_distance"]["prism"].contains("sd_mm"));
+}
+
+TEST(Repose, ScenarioDigestChangesWithWhatShapesThePileOnly) {
+  const metering::ReposeConfig base;
+  const std::string d0 = metering::reposeScenarioDigest(base);
+  ASSERT_EQ(d0.size(), 16u);
+  // Settings the record carries elsewhere, or that do not change a settled pile.
+  auto same = [&](auto edit, const char* what) {
+    metering::ReposeConfig c = base;
+    edit(c);
+    EXPECT_EQ(metering::reposeScenarioDigest(c), d0) << what;
+  };
+  same([](auto& c) { c.time_limit = 60.0; }, "time limit");
+  same([](auto& c) { c.threads = 2; }, "threads");
+  same([](auto& c) { c.skin = 1e-3; }, "skin");
+  same([](auto& c) { c.seed = 9; }, "random seed");
+  same([](auto& c) { c.lift_speed = 0.005; }, "lift speed (its own key)");
+  same([](auto& c) { c.shape = "prism"; }, "shape (its own key)");
+  same([](auto& c) { c.mu_r = 0.01; }, "mu_r (the rolling_friction table)");
+  same([](auto& c) { c.sample_interval = 0.02; }, "sampling");
+  // Settings that do.
+  auto differs = [&](auto edit, const char* what) {
+    metering::ReposeConfig c = base;
+    edit(c);
+    EXPECT_NE(metering::reposeScenarioDigest(c), d0) << what;
+  };
+  differs([](auto& c) { c.rate = 250.0; }, "rate");
+  differs([](auto& c) { c.fill_bottom = 0.2; }, "fill slab");
+  differs([](auto& c) { c.rest_speed = 0.001; }, "rest criterion");
+  differs([](auto& c) { c.clearance = 0.02; }, "clearance");
+  differs([](auto& c) { c.time_step = 1e-6; }, "fixed time step");
+  differs([](auto& c) { c.angle.azimuths = 4; }, "azimuths");
+  differs([](auto& c) { c.angle.band_high = 0.7; }, "fit band");
+  // The parameter file by content, not by path.
+  const auto dir = std::filesystem::temp_directory_path() / ("seeddem_scen_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto paper = std::filesystem::path(SEEDDEM_SOURCE_DIR) / "metering/params/paper.toml";
+  std::filesystem::copy_file(paper, dir / "copy.toml", std::filesystem::copy_options::overwrite_existing);
+  same([&](auto& c) { c.params = dir / "copy.toml"; }, "a byte copy of the paper file");
+  {
+    std::ofstream(dir / "copy.toml", std::ios::app) << "\n# edited\n";
+  }
+  differs([&](auto& c) { c.params = dir / "copy.toml"; }, "an edited parameter file");
+  std::filesystem::remove_all(dir);
+  // The record carries the digest and the settings behind it.
+  metering::ReposeResult r;
+  const auto j = nlohmann::json::parse(metering::reposeJson(base, r));
+  EXPECT_EQ(j["scenario_digest"].get<std::string>(), d0);
+  EXPECT_EQ(j["scenario"]["rate_per_s"].get<double>(), base.rate);
+  EXPECT_EQ(j["time_limit_s"].get<double>(), base.time_limit);
 }

@@ -219,6 +219,35 @@ TEST(ReposeSummary, MixRecordsKeepTheirInterShapePairs) {
   fs::remove_all(d);
 }
 
+TEST(ReposeSummary, RunsOfAnotherScenarioFormTheirOwnGroup) {
+  const auto d = tempDir("scenario");
+  metering::ReposeConfig defaults;
+  metering::ReposeConfig slower_fill;
+  slower_fill.rate = 250.0;
+  ASSERT_NE(metering::reposeScenarioDigest(defaults), metering::reposeScenarioDigest(slower_fill));
+  auto legacy = record("horse-tooth", 1, 0.01, 25.0);  // before the key: taken as the defaults
+  auto a = record("horse-tooth", 2, 0.01, 27.0);
+  a["scenario_digest"] = metering::reposeScenarioDigest(defaults);
+  auto b = record("horse-tooth", 3, 0.01, 29.0);
+  b["scenario_digest"] = metering::reposeScenarioDigest(slower_fill);
+  write(d / "legacy.json", legacy);
+  write(d / "a.json", a);
+  write(d / "b.json", b);
+  const auto x = analyse(d);
+  ASSERT_EQ(x.groups.size(), 2u);
+  EXPECT_EQ(x.groups[0].members.size(), 2u);  // a and the legacy record
+  EXPECT_DOUBLE_EQ(x.groups[0].mean_deg, 26.0);
+  EXPECT_EQ(x.groups[0].label.find("scenario"), std::string::npos) << x.groups[0].label;
+  EXPECT_EQ(x.recs[x.groups[1].members[0]].seed, 3u);
+  const std::string tag = "scenario " + metering::reposeScenarioDigest(slower_fill).substr(0, 8);
+  EXPECT_NE(x.groups[1].label.find(tag), std::string::npos) << x.groups[1].label;
+  auto bad = record("horse-tooth", 4, 0.01, 25.0);
+  bad["scenario_digest"] = 7;
+  write(d / "bad.json", bad);
+  EXPECT_THROW(metering::readReposeRecords({d / "bad.json"}), dem::InputError);
+  fs::remove_all(d);
+}
+
 TEST(ReposeSummary, ErrorsNameTheFileAndTheKey) {
   const auto d = tempDir("errors");
   auto bad = record("horse-tooth", 1, 0.01, 25.0);
