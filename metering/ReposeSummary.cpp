@@ -68,7 +68,7 @@ void add(std::string& s, const T&... pieces) {
   (s.append(pieces), ...);
 }
 
-std::string label(const ReposeRecord& r) {
+std::string label(const ReposeRecord& r, bool with_lift = true) {
   std::string s = r.shape;
   if (r.shape == "mix") {
     s += ' ';
@@ -80,7 +80,7 @@ std::string label(const ReposeRecord& r) {
     if (r.shape != "mix") add(s, " ", fmt("%.4g", mu));
     else add(s, " ", a, ":", b, " ", fmt("%.4g", mu));
   }
-  add(s, ", lift ", fmt("%.4g", r.lift_speed), " m/s");
+  if (with_lift) add(s, ", lift ", fmt("%.4g", r.lift_speed), " m/s");
   if (r.seeds != 1000) add(s, ", ", std::to_string(r.seeds), " seeds");
   if (!same(r.stiffness_scale, 1.0)) add(s, ", stiffness x ", fmt("%.4g", r.stiffness_scale));
   const dem::ClumpResolution def;
@@ -351,6 +351,70 @@ std::vector<LiftSpeedHalving> liftSpeedHalvings(const std::vector<ReposeRecord>&
       out.push_back(h);
     }
   return out;
+}
+
+SvgChart liftSpeedChart(const std::vector<ReposeRecord>& records, const std::vector<ReposeGroup>& groups) {
+  SvgChart chart;
+  chart.title = "Angle of repose versus lift speed";
+  chart.x_label = "lift speed [m/s]";
+  chart.y_label = "angle of repose [deg]";
+  static const char* palette[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"};
+  std::vector<bool> used(groups.size(), false);
+  size_t colour = 0;
+  double x_hi = 0.0;
+  for (size_t g = 0; g < groups.size(); ++g) {
+    if (used[g] || groups[g].measured == 0) continue;
+    // The family: every measured group of the same test but for the lift speed.
+    std::vector<size_t> fam;
+    for (size_t h = g; h < groups.size(); ++h)
+      if (!used[h] && groups[h].measured > 0 &&
+          sameTest(records[groups[g].members.front()], records[groups[h].members.front()], true))
+        fam.push_back(h);
+    if (fam.size() < 2) continue;
+    for (size_t h : fam) used[h] = true;
+    std::sort(fam.begin(), fam.end(), [&](size_t a, size_t b) {
+      return records[groups[a].members.front()].lift_speed < records[groups[b].members.front()].lift_speed;
+    });
+    const std::string c = palette[colour++ % (sizeof palette / sizeof *palette)];
+    SvgSeries piles, means;
+    piles.style = SvgSeries::Style::Markers;
+    piles.color = c;
+    piles.width = 2.0;
+    means.style = SvgSeries::Style::LineMarkers;
+    means.color = c;
+    means.width = 3.5;
+    means.label = label(records[groups[g].members.front()], false) + " (mean ± sd between piles)";
+    for (size_t h : fam) {
+      const double v = records[groups[h].members.front()].lift_speed;
+      x_hi = std::max(x_hi, v);
+      for (size_t m : groups[h].members)
+        if (records[m].settled && records[m].angle_deg) {
+          piles.x.push_back(v);
+          piles.y.push_back(*records[m].angle_deg);
+        }
+      means.x.push_back(v);
+      means.y.push_back(groups[h].mean_deg);
+      means.y_err.push_back(groups[h].sd_deg.value_or(0.0));
+    }
+    chart.series.push_back(std::move(piles));
+    chart.series.push_back(std::move(means));
+  }
+  if (x_hi > 0.0) {
+    chart.x_min = 0.0;
+    chart.x_max = 1.1 * x_hi;
+    // Headroom above the data for the legend (top left).
+    double lo = 1e300, hi = -1e300;
+    for (const auto& sr : chart.series)
+      for (size_t k = 0; k < sr.y.size(); ++k) {
+        const double e = sr.y_err.empty() ? 0.0 : sr.y_err[k];
+        lo = std::min(lo, sr.y[k] - e);
+        hi = std::max(hi, sr.y[k] + e);
+      }
+    const double span = std::max(hi - lo, 1.0);
+    chart.y_min = lo - 0.1 * span;
+    chart.y_max = hi + (0.1 + 0.08 * static_cast<double>(colour)) * span;
+  }
+  return chart;
 }
 
 std::string summaryMarkdown(const std::vector<ReposeRecord>& records, const std::vector<ReposeGroup>& groups,

@@ -7,6 +7,7 @@
 // two are compared against the replicate scatter: the lift-speed criterion of
 // docs/validation.md as a command (`seeddem summarize repose`).
 #include "dem/SeedShapes.hpp"
+#include "metering/SvgPlot.hpp"
 
 #include <cstdint>
 #include <filesystem>
@@ -110,6 +111,13 @@ struct LiftSpeedHalving {
 
 std::vector<LiftSpeedHalving> liftSpeedHalvings(const std::vector<ReposeRecord>& records,
                                                 const std::vector<ReposeGroup>& groups);
+
+/// Angle of repose versus lift speed (the lift-speed study as a figure): one
+/// colour per test run at two or more lift speeds (groups that differ only
+/// in the lift speed), each pile at rest as a small marker and the group
+/// means joined, with error bars of the sd between piles (none for one
+/// pile). No series when no test has two lift speeds.
+SvgChart liftSpeedChart(const std::vector<ReposeRecord>& records, const std::vector<ReposeGroup>& groups);
 
 /// Markdown tables (groups, then the halvings) for the terminal and docs.
 std::string summaryMarkdown(const std::vector<ReposeRecord>& records, const std::vector<ReposeGroup>& groups,

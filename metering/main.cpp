@@ -4,7 +4,7 @@
 //   seeddem timestep SCENARIO.toml          time-step estimates only
 //   seeddem repose [--shape S --seeds N --mu-r X --seed K --json F]   angle-of-repose test
 //   seeddem calibrate repose --shape S --mu-r LIST --measured M --replicates R [--json F]
-//   seeddem summarize repose PATH... [--json F]  tables of repose run records
+//   seeddem summarize repose PATH... [--json F] [--lift-svg F]  tables of repose run records
 //   seeddem mesh repose|seed-meter --dir DIR    parametric device meshes
 // Exit status: 0 success, 2 bad input (message on stderr), 1 internal error,
 // 3 calibration ran but the fit does not reach the measured angle.
@@ -174,6 +174,9 @@ int main(int argc, char** argv) {
   sum_repose->add_option("--params", sum_params,
                          "parameter file the runs without a rolling-friction table used (default the paper's)");
   sum_repose->add_option("--json", sum_json, "write the tables as JSON");
+  std::string sum_lift_svg;
+  sum_repose->add_option("--lift-svg", sum_lift_svg,
+                         "write the angle versus lift speed of every test run at two or more speeds (SVG)");
 
   // seeddem mesh repose|seed-meter --dir DIR [parameters in mm / deg / rpm]
   auto* mesh = app.add_subcommand("mesh", "write the parametric device meshes (STL, mm; docs/geometry.md)");
@@ -360,6 +363,7 @@ int main(int argc, char** argv) {
       }
     } else if (*summarize) {
       checkWritable(sum_json);
+      checkWritable(sum_lift_svg);
       std::vector<std::filesystem::path> from(sum_from.begin(), sum_from.end());
       auto records = metering::readReposeRecords(from, sum_params);
       if (!sum_shape.empty()) {
@@ -383,6 +387,13 @@ int main(int argc, char** argv) {
         std::cout << "\n" << legacy << " of " << records.size()
                   << " records have no scenario digest (made before the key): taken as the default fill, tube, rest "
                      "criterion and angle settings with that parameter file.\n";
+      if (!sum_lift_svg.empty()) {
+        const auto chart = metering::liftSpeedChart(records, groups);
+        if (chart.series.empty())
+          throw dem::InputError("--lift-svg: no test among these records was run at two or more lift speeds");
+        metering::writeSvg(sum_lift_svg, chart);
+        std::printf("wrote %s\n", sum_lift_svg.c_str());
+      }
       if (!sum_json.empty()) {
         std::ofstream out(sum_json);
         out << metering::summaryJson(records, groups, halvings);

@@ -219,6 +219,37 @@ TEST(ReposeSummary, MixRecordsKeepTheirInterShapePairs) {
   fs::remove_all(d);
 }
 
+TEST(ReposeSummary, LiftSpeedChartPlotsEachTestAtItsSpeeds) {
+  const auto d = tempDir("chart");
+  write(d / "f1.json", record("prism", 1, 0.01, 25.0));
+  write(d / "f2.json", record("prism", 2, 0.01, 27.0));
+  write(d / "s1.json", record("prism", 1, 0.005, 28.0));
+  auto moving = record("prism", 3, 0.005, 10.0);
+  moving["settled"] = false;  // not a repose angle: not plotted
+  write(d / "s3.json", moving);
+  write(d / "h.json", record("horse-tooth", 1, 0.01, 26.0));  // one speed only: no series
+  const auto a = analyse(d);
+  const auto chart = metering::liftSpeedChart(a.recs, a.groups);
+  ASSERT_EQ(chart.series.size(), 2u);  // the prism piles and their means
+  const auto& piles = chart.series[0];
+  const auto& means = chart.series[1];
+  EXPECT_EQ(piles.x, (std::vector<double>{0.005, 0.01, 0.01}));
+  EXPECT_EQ(piles.y, (std::vector<double>{28.0, 25.0, 27.0}));
+  EXPECT_EQ(means.x, (std::vector<double>{0.005, 0.01}));
+  EXPECT_DOUBLE_EQ(means.y[0], 28.0);
+  EXPECT_DOUBLE_EQ(means.y[1], 26.0);
+  EXPECT_DOUBLE_EQ(means.y_err[0], 0.0);             // one pile: no bar
+  EXPECT_NEAR(means.y_err[1], std::sqrt(2.0), 1e-12);  // sd of 25 and 27
+  EXPECT_NE(means.label.find("prism"), std::string::npos);
+  EXPECT_EQ(means.label.find("lift"), std::string::npos) << means.label;
+  EXPECT_NE(metering::renderSvg(chart).find("<svg"), std::string::npos);
+  fs::remove(d / "s1.json");
+  fs::remove(d / "s3.json");
+  const auto b = analyse(d);
+  EXPECT_TRUE(metering::liftSpeedChart(b.recs, b.groups).series.empty());
+  fs::remove_all(d);
+}
+
 TEST(ReposeSummary, RunsOfAnotherScenarioFormTheirOwnGroup) {
   const auto d = tempDir("scenario");
   metering::ReposeConfig defaults;
