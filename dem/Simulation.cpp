@@ -84,6 +84,10 @@ struct Simulation::Impl {
   std::vector<SpherePair> pairs;
   std::vector<kernels::ContactHistory> pair_history;
   std::vector<ContactSlot> pair_slots;
+  /// 1 where the pair touched at the last step (dense, for the reductions).
+  /// Invariant: a pair marked 0 has a zero history, so a pair that stays
+  /// apart costs no history write.
+  std::vector<uint8_t> pair_active;
   // CSR: for sphere s, entries [csr_start[s], csr_start[s+1]) are pair*2+side.
   std::vector<int32_t> csr_start, csr_entries;
   std::vector<Vec3> x_at_build;
@@ -363,13 +367,18 @@ void Simulation::computeForces() {
     findPairsCellGrid({spheres_.x, spheres_.radius, spheres_.body, im.skin}, fresh, nt);
     // Carry the contact history over from the old list (both sorted).
     std::vector<kernels::ContactHistory> hist(fresh.size());
+    std::vector<uint8_t> was_active(fresh.size(), 0);
     size_t k = 0;
     for (size_t p = 0; p < fresh.size(); ++p) {
       while (k < im.pairs.size() && im.pairs[k] < fresh[p]) ++k;
-      if (k < im.pairs.size() && im.pairs[k] == fresh[p]) hist[p] = im.pair_history[k];
+      if (k < im.pairs.size() && im.pairs[k] == fresh[p]) {
+        hist[p] = im.pair_history[k];
+        was_active[p] = im.pair_active[k];
+      }
     }
     im.pairs = std::move(fresh);
     im.pair_history = std::move(hist);
+    im.pair_active = std::move(was_active);
     im.pair_slots.assign(im.pairs.size(), ContactSlot{});
     // CSR of pair entries per sphere, in pair order.
     im.csr_start.assign(static_cast<size_t>(ns) + 1, 0);
@@ -429,19 +438,29 @@ void Simulation::computeForces() {
 #pragma omp parallel for schedule(static) num_threads(nt) reduction(+ : active)
   for (int64_t p = 0; p < np; ++p) {
     const SpherePair sp = im.pairs[static_cast<size_t>(p)];
-    ContactSlot& slot = im.pair_slots[static_cast<size_t>(p)];
-    kernels::ContactHistory& hist = im.pair_history[static_cast<size_t>(p)];
     const auto i = static_cast<size_t>(sp.i), j = static_cast<size_t>(sp.j);
     const Vec3 d = spheres_.x[i] - spheres_.x[j];
     const double ri = spheres_.radius[i], rj = spheres_.radius[j];
     const double dist2 = d.squaredNorm();
+    // Most listed pairs are apart: decide that from the positions alone.
+    bool touching = dist2 < (ri + rj) * (ri + rj) && dist2 != 0.0;
     const auto bi = static_cast<size_t>(spheres_.body[i]), bj = static_cast<size_t>(spheres_.body[j]);
-    const double inv_m = bodies_.inv_mass[bi] + bodies_.inv_mass[bj];
-    if (dist2 >= (ri + rj) * (ri + rj) || inv_m == 0.0 || dist2 == 0.0) {
-      if (slot.active) slot = ContactSlot{};
-      hist = {};
+    double inv_m = 0.0;
+    if (touching) {
+      inv_m = bodies_.inv_mass[bi] + bodies_.inv_mass[bj];
+      touching = inv_m != 0.0;  // two fixed bodies exchange no force
+    }
+    kernels::ContactHistory& hist = im.pair_history[static_cast<size_t>(p)];
+    uint8_t& was = im.pair_active[static_cast<size_t>(p)];
+    if (!touching) {
+      if (was) {
+        was = 0;
+        hist = {};
+      }
       continue;
     }
+    was = 1;
+    ContactSlot& slot = im.pair_slots[static_cast<size_t>(p)];
     const double dist = std::sqrt(dist2);
     kernels::ContactInput c;
     c.n = d / dist;
@@ -555,8 +574,8 @@ void Simulation::computeForces() {
     Vec3 f = Vec3::Zero(), t = Vec3::Zero();
     for (int32_t e = im.csr_start[static_cast<size_t>(s)]; e < im.csr_start[static_cast<size_t>(s) + 1]; ++e) {
       const int32_t code = im.csr_entries[static_cast<size_t>(e)];
+      if (!im.pair_active[static_cast<size_t>(code >> 1)]) continue;
       const ContactSlot& slot = im.pair_slots[static_cast<size_t>(code >> 1)];
-      if (!slot.active) continue;
       if ((code & 1) == 0) {
         f += slot.force;
         t += slot.torque_i;
@@ -650,8 +669,8 @@ void Simulation::collectContacts(std::vector<ContactRecord>& out) const {
   out.clear();
   const Impl& im = *impl_;
   for (size_t p = 0; p < im.pairs.size(); ++p) {
+    if (!im.pair_active[p]) continue;
     const ContactSlot& s = im.pair_slots[p];
-    if (!s.active) continue;
     out.push_back({spheres_.body[static_cast<size_t>(im.pairs[p].i)], spheres_.body[static_cast<size_t>(im.pairs[p].j)],
                    s.overlap, s.normal_force, s.force - s.normal_force});
   }
