@@ -639,6 +639,11 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
   std::map<std::string, int> code_versions;  // records per code_version (records before it have none)
   const dem::ClumpResolution want_clump = effectiveClump(probe);
   const std::string want_scenario = reposeScenarioDigest(probe);
+  const std::string default_scenario = [&] {
+    ReposeConfig d;
+    d.params = probe.params;
+    return reposeScenarioDigest(d);
+  }();
   for (const auto& [f, listed] : files) {
     const std::string where = f.string() + ": ";
     nlohmann::json j;
@@ -755,6 +760,9 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
           throw OtherTest(where + "scenario_digest " + j["scenario_digest"].get<std::string>() +
                            " differs from the calibration's " + want_scenario +
                            " (parameter file, tube, fill, rest criterion or angle settings; see its \"scenario\")");
+      } else if (!j.contains("run_key") && default_scenario != want_scenario) {
+        throw OtherTest(where + "made before records carried a scenario digest, so taken as the default scenario, "
+                                "but this calibration changes the fill, tube, rest criterion or angle settings");
       }
       const std::uint64_t seed = j["seed"].get<std::uint64_t>();
       if (j.contains("run_key")) {

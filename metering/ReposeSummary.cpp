@@ -29,6 +29,13 @@ std::string fmt(const char* f, double v) {
   return b;
 }
 
+/// The scenario digest of the defaults with parameter file `params`.
+std::string defaultScenarioDigest(const fs::path& params) {
+  ReposeConfig defaults;
+  defaults.params = params;
+  return reposeScenarioDigest(defaults);
+}
+
 /// A file in a folder that is JSON but not a repose record: skipped there.
 struct NotARecord : InputError {
   using InputError::InputError;
@@ -92,7 +99,16 @@ std::string label(const ReposeRecord& r, bool with_lift = true) {
 
 }  // namespace
 
+namespace {
+ReposeRecord readRecord(const fs::path& file, const fs::path& params, const std::string& default_digest);
+}  // namespace
+
 ReposeRecord readReposeRecord(const fs::path& file, const fs::path& params) {
+  return readRecord(file, params, defaultScenarioDigest(params));
+}
+
+namespace {
+ReposeRecord readRecord(const fs::path& file, const fs::path& params, const std::string& default_digest) {
   const std::string where = file.string() + ": ";
   nlohmann::json j;
   {
@@ -166,9 +182,6 @@ ReposeRecord readReposeRecord(const fs::path& file, const fs::path& params) {
                                                                                : std::string("not recorded");
 
   // Scenario: the record's digest, else that of the defaults with `params`.
-  ReposeConfig defaults;
-  defaults.params = params;
-  const std::string default_digest = reposeScenarioDigest(defaults);
   if (j.contains("scenario_digest")) {
     need("scenario_digest", j["scenario_digest"].is_string(), "a digest string");
     r.scenario_digest = j["scenario_digest"].get<std::string>();
@@ -216,6 +229,8 @@ ReposeRecord readReposeRecord(const fs::path& file, const fs::path& params) {
   return r;
 }
 
+}  // namespace
+
 std::vector<RecordFile> listRecordFiles(const std::vector<fs::path>& from) {
   std::vector<RecordFile> files;
   for (const auto& p : from) {
@@ -259,9 +274,10 @@ std::vector<RecordFile> listRecordFiles(const std::vector<fs::path>& from) {
 
 std::vector<ReposeRecord> readReposeRecords(const std::vector<fs::path>& from, const fs::path& params) {
   std::vector<ReposeRecord> out;
+  const std::string default_digest = defaultScenarioDigest(params);
   for (const auto& [f, listed] : listRecordFiles(from)) {
     try {
-      out.push_back(readReposeRecord(f, params));
+      out.push_back(readRecord(f, params, default_digest));
     } catch (const NotARecord& e) {
       if (!listed) throw;
       spdlog::warn("summarize: skipped {}", e.what());

@@ -366,9 +366,48 @@ std::string fileDigest(const std::filesystem::path& file) {
   return hex16(h);
 }
 
+namespace {
+/// The parameter file as loaded (no --mu-r, pair overrides or stiffness
+/// scale), without the seed-seed rolling friction that the record carries in
+/// its own table: comments, layout and the calibrated values do not split
+/// tests that are the same.
+std::string materialsText(const ReposeConfig& c) {
+  ReposeConfig plain;
+  plain.params = c.params;
+  const dem::MaterialTable mt = reposeMaterials(plain);
+  const auto seed_shape = [&](int m) {
+    const std::string& n = mt.material(m).name;
+    return n == "horse-tooth" || n == "prism" || n == "spherical";
+  };
+  std::string t;
+  char b[256];
+  for (int m = 0; m < mt.size(); ++m) {
+    const auto& mat = mt.material(m);
+    std::snprintf(b, sizeof b, "material %s %.17g %.17g %.17g\n", mat.name.c_str(), mat.density, mat.shear_modulus,
+                  mat.poisson_ratio);
+    t += b;
+  }
+  for (int i = 0; i < mt.size(); ++i)
+    for (int j = i; j < mt.size(); ++j) {
+      if (!mt.hasPair(i, j)) continue;
+      const auto& p = mt.pair(i, j).params;
+      const double mu_r = seed_shape(i) && seed_shape(j) ? 0.0 : p.rolling_friction;
+      std::snprintf(b, sizeof b, "pair %s %s %.17g %.17g %.17g %d %.17g\n", mt.material(i).name.c_str(),
+                    mt.material(j).name.c_str(), p.restitution, p.static_friction, mu_r,
+                    static_cast<int>(p.rolling_model), p.rolling_damping);
+      t += b;
+    }
+  return t;
+}
+}  // namespace
+
 std::string reposeScenario(const ReposeConfig& c) {
   nlohmann::json k;
-  k["params"] = fileDigest(c.params.empty() ? sourcePath("metering/params/paper.toml") : c.params);
+  {
+    std::uint64_t h = kFnvBasis;
+    for (char ch : materialsText(c)) h = fnv1a(h, static_cast<unsigned char>(ch));
+    k["materials"] = hex16(h);
+  }
   k["tube_mesh"] = fileDigest(c.cylinder.empty() ? sourcePath("meshes/repose/cylinder.stl") : c.cylinder);
   k["tube_inner_radius_m"] = c.tube_inner_radius;
   k["fill_m"] = {c.fill_bottom, c.fill_top};
@@ -378,6 +417,7 @@ std::string reposeScenario(const ReposeConfig& c) {
   k["settle_limit_s"] = c.settle_limit;
   k["clearance_m"] = c.clearance;
   k["time_step_s"] = c.time_step ? nlohmann::json(*c.time_step) : nlohmann::json("recommended");
+  k["sample_interval_s"] = c.sample_interval;  // also when the lift starts and rest is checked
   k["angle"] = {{"azimuths", c.angle.azimuths},
                 {"pixel_m", c.angle.pixel},
                 {"band", {c.angle.band_low, c.angle.band_high}},

@@ -128,14 +128,17 @@ std::vector<std::string> writeReposeFigures(const std::filesystem::path& dir, co
 std::string fileDigest(const std::filesystem::path& file);
 
 /// The settings that shape a pile but that a run record's other keys do not
-/// carry, as canonical JSON text: the parameter file and tube mesh (by
-/// content), tube radius, fill slab, rate and insertion speed, rest and
-/// settle criteria, tube clearance, a fixed time step, and the angle
-/// measurement. Left out: what the record carries on its own (shape, mix,
-/// seeds, random seed, lift speed, stiffness, clump, rolling friction) and
-/// what does not change a settled pile (time limit, skin, threads, sampling,
-/// output). Two runs with the same scenario and the same recorded keys ran
-/// the same test.
+/// carry, as canonical JSON text: the materials and pairs as loaded from the
+/// parameter file (digest of the values, without the seed-seed rolling
+/// friction, which the record carries), the tube mesh by content, tube
+/// radius, fill slab, rate and insertion speed, rest and settle criteria,
+/// tube clearance, the sampling interval (rest and the lift start are
+/// checked on it), a fixed time step, and the angle measurement. Left out:
+/// what the record carries on its own (shape, mix, seeds, random seed, lift
+/// speed, stiffness, clump, rolling friction) and what does not change a
+/// settled pile (time limit, skin, threads, output). Two runs with the same
+/// scenario and the same recorded keys ran the same test. InputError for a
+/// parameter file that does not load.
 std::string reposeScenario(const ReposeConfig& cfg);
 /// FNV-1a 64 of reposeScenario(cfg), 16 hex digits (the record's scenario_digest).
 std::string reposeScenarioDigest(const ReposeConfig& cfg);

@@ -386,19 +386,20 @@ int main(int argc, char** argv) {
                                             [](const auto& r) { return !r.scenario_recorded; }))
         std::cout << "\n" << legacy << " of " << records.size()
                   << " records have no scenario digest (made before the key): taken as the default fill, tube, rest "
-                     "criterion and angle settings with that parameter file.\n";
+                     "criterion and angle settings with the parameter file "
+                  << (sum_params.empty() ? std::string("(the paper's)") : sum_params) << ".\n";
+      if (!sum_json.empty()) {
+        std::ofstream out(sum_json);
+        out << metering::summaryJson(records, groups, halvings);
+        if (!out.flush()) throw dem::InputError(sum_json + ": cannot write this file");
+        std::printf("wrote %s\n", sum_json.c_str());
+      }
       if (!sum_lift_svg.empty()) {
         const auto chart = metering::liftSpeedChart(records, groups);
         if (chart.series.empty())
           throw dem::InputError("--lift-svg: no test among these records was run at two or more lift speeds");
         metering::writeSvg(sum_lift_svg, chart);
         std::printf("wrote %s\n", sum_lift_svg.c_str());
-      }
-      if (!sum_json.empty()) {
-        std::ofstream out(sum_json);
-        out << metering::summaryJson(records, groups, halvings);
-        if (!out.flush()) throw dem::InputError(sum_json + ": cannot write this file");
-        std::printf("wrote %s\n", sum_json.c_str());
       }
     } else if (*mesh) {
       if (*mesh_repose) {

@@ -404,6 +404,11 @@ TEST(Calibration, FitsRunRecordsMadeElsewhere) {
     put(d / "same_scenario.json", other);
     EXPECT_EQ(metering::loadCalibrationRuns(c, {d}).size(), pts.size() + 1);
     std::filesystem::remove(d / "same_scenario.json");
+    // Records made before the key are the default scenario: not a slower fill's.
+    metering::CalibrationConfig slow_fill = c;
+    slow_fill.base.rate = 250.0;
+    EXPECT_THROW(metering::loadCalibrationRuns(slow_fill, {d / "r1.json"}), dem::InputError);
+    EXPECT_THROW(metering::loadCalibrationRuns(slow_fill, {d}), dem::InputError);  // all skipped: none left
   }
   {
     const auto f = d / "broken.json";

@@ -106,7 +106,6 @@ TEST(Repose, ScenarioDigestChangesWithWhatShapesThePileOnly) {
   same([](auto& c) { c.lift_speed = 0.005; }, "lift speed (its own key)");
   same([](auto& c) { c.shape = "prism"; }, "shape (its own key)");
   same([](auto& c) { c.mu_r = 0.01; }, "mu_r (the rolling_friction table)");
-  same([](auto& c) { c.sample_interval = 0.02; }, "sampling");
   // Settings that do.
   auto differs = [&](auto edit, const char* what) {
     metering::ReposeConfig c = base;
@@ -120,16 +119,30 @@ TEST(Repose, ScenarioDigestChangesWithWhatShapesThePileOnly) {
   differs([](auto& c) { c.time_step = 1e-6; }, "fixed time step");
   differs([](auto& c) { c.angle.azimuths = 4; }, "azimuths");
   differs([](auto& c) { c.angle.band_high = 0.7; }, "fit band");
-  // The parameter file by content, not by path.
+  differs([](auto& c) { c.sample_interval = 0.02; }, "sampling (rest and the lift start are checked on it)");
+  // The parameter file by its values, not its path or text; the seed-seed
+  // rolling friction is the record's own table, not the scenario.
   const auto dir = std::filesystem::temp_directory_path() / ("seeddem_scen_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
-  const auto paper = std::filesystem::path(SEEDDEM_SOURCE_DIR) / "metering/params/paper.toml";
-  std::filesystem::copy_file(paper, dir / "copy.toml", std::filesystem::copy_options::overwrite_existing);
-  same([&](auto& c) { c.params = dir / "copy.toml"; }, "a byte copy of the paper file");
+  std::string text;
   {
-    std::ofstream(dir / "copy.toml", std::ios::app) << "\n# edited\n";
+    std::ifstream in(std::filesystem::path(SEEDDEM_SOURCE_DIR) / "metering/params/paper.toml");
+    text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
   }
-  differs([&](auto& c) { c.params = dir / "copy.toml"; }, "an edited parameter file");
+  auto variant = [&](const std::string& from, const std::string& to) {
+    std::string t = text;
+    const auto at = t.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) t.replace(at, from.size(), to);
+    std::ofstream(dir / "v.toml") << t;
+    metering::ReposeConfig c = base;
+    c.params = dir / "v.toml";
+    return metering::reposeScenarioDigest(c);
+  };
+  EXPECT_EQ(variant("# The source paper", "# Edited comment; the source paper"), d0) << "a comment";
+  EXPECT_EQ(variant("rolling_friction = 0.0042", "rolling_friction = 0.03"), d0) << "seed-seed mu_r";
+  EXPECT_NE(variant("restitution = 0.37", "restitution = 0.5"), d0) << "a restitution";
+  EXPECT_NE(variant("shear_modulus = 2.5e10", "shear_modulus = 2.0e10"), d0) << "the wall's modulus";
   std::filesystem::remove_all(dir);
   // The record carries the digest and the settings behind it.
   metering::ReposeResult r;
