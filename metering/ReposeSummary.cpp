@@ -363,7 +363,10 @@ std::vector<LiftSpeedHalving> liftSpeedHalvings(const std::vector<ReposeRecord>&
           h.paired_change_deg += *rb.angle_deg - *ra.angle_deg;
           ++h.paired;
         }
-      if (h.paired > 0) h.paired_change_deg /= h.paired;
+      if (h.paired > 0) {
+        h.paired_change_deg /= h.paired;
+        if (h.scatter_deg) h.paired_within_scatter = std::abs(h.paired_change_deg) < *h.scatter_deg;
+      }
       out.push_back(h);
     }
   return out;
@@ -461,8 +464,12 @@ std::string summaryMarkdown(const std::vector<ReposeRecord>& records, const std:
         verdict = *h.within_scatter ? "within the scatter" : "beyond the scatter";
         verdict += *h.resolved ? ", change resolved" : ", change not resolved";
       }
-      const std::string pairs =
-          h.paired ? std::to_string(h.paired) + ": mean " + fmt("%+.2f°", h.paired_change_deg) : std::string("none");
+      std::string pairs = "none";
+      if (h.paired) {
+        pairs = std::to_string(h.paired);
+        add(pairs, ": mean ", fmt("%+.2f°", h.paired_change_deg));
+        if (h.paired_within_scatter) add(pairs, *h.paired_within_scatter ? ", within" : ", beyond", " the scatter");
+      }
       add(s, "| ", groups[h.slow].label, " | ", fmt("%.4g", fr.lift_speed), " → ", fmt("%.4g", sr.lift_speed),
           " m/s | ", fmt("%+.2f°", h.change_deg), " | ", opt(h.scatter_deg, "%.2f°"), " | ",
           opt(h.change_se_deg, "%.2f°"), " | ", verdict, " | ", pairs, " |\n");
@@ -523,7 +530,10 @@ std::string summaryJson(const std::vector<ReposeRecord>& records, const std::vec
                                         {"resolved", h.resolved ? nlohmann::json(*h.resolved) : nlohmann::json(nullptr)},
                                         {"same_fill_pairs", h.paired},
                                         {"same_fill_change_deg",
-                                         h.paired ? nlohmann::json(h.paired_change_deg) : nlohmann::json(nullptr)}});
+                                         h.paired ? nlohmann::json(h.paired_change_deg) : nlohmann::json(nullptr)},
+                                        {"same_fill_within_scatter", h.paired_within_scatter
+                                                                         ? nlohmann::json(*h.paired_within_scatter)
+                                                                         : nlohmann::json(nullptr)}});
   return j.dump(2) + "\n";
 }
 

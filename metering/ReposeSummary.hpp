@@ -107,6 +107,10 @@ struct LiftSpeedHalving {
   /// same state): their mean paired change, and how many pairs.
   int paired = 0;
   double paired_change_deg = 0.0;
+  /// |mean same-fill change| < pooled sd: the criterion on the change that
+  /// halving makes to the same fills (the fill's own scatter taken out);
+  /// empty without pairs or without a pooled sd.
+  std::optional<bool> paired_within_scatter;
 };
 
 std::vector<LiftSpeedHalving> liftSpeedHalvings(const std::vector<ReposeRecord>& records,

@@ -134,6 +134,8 @@ TEST(ReposeSummary, LiftSpeedHalvingComparesTheChangeWithThePooledScatter) {
   EXPECT_FALSE(*h[0].resolved);
   EXPECT_EQ(h[0].paired, 1);
   EXPECT_NEAR(h[0].paired_change_deg, 2.5, 1e-12);
+  ASSERT_TRUE(h[0].paired_within_scatter);
+  EXPECT_FALSE(*h[0].paired_within_scatter);  // 2.5 > pooled sd 1.826: the same fill moved more than the scatter
 
   // The slow piles 6 degrees higher: beyond the scatter and resolved
   // (pooled sd sqrt(8/3) = 1.633, se 1.633 sqrt(5/6) = 1.491, 6 > 2.98).
@@ -154,6 +156,15 @@ TEST(ReposeSummary, LiftSpeedHalvingComparesTheChangeWithThePooledScatter) {
   EXPECT_NEAR(*h[0].scatter_deg, 2.0, 1e-12);
   EXPECT_FALSE(*h[0].within_scatter);
   EXPECT_FALSE(*h[0].resolved);
+  EXPECT_FALSE(*h[0].paired_within_scatter);  // same fill: 29.5 - 25 = 4.5 > 2
+  // The slow pile of seed 1 at 26: the group means differ by 1 (within),
+  // and the same fill moved by +1 < 2: within on both counts.
+  write(d / "s1.json", record("prism", 1, 0.005, 26.0));
+  h = analyse(d).halvings;
+  ASSERT_EQ(h.size(), 1u);
+  EXPECT_NEAR(h[0].paired_change_deg, 1.0, 1e-12);
+  EXPECT_TRUE(*h[0].within_scatter);
+  EXPECT_TRUE(*h[0].paired_within_scatter);
 
   // One pile per speed: no verdict, and no shared fill.
   const auto one = tempDir("halving_one");
@@ -163,6 +174,7 @@ TEST(ReposeSummary, LiftSpeedHalvingComparesTheChangeWithThePooledScatter) {
   ASSERT_EQ(a.halvings.size(), 1u);
   EXPECT_FALSE(a.halvings[0].within_scatter.has_value());
   EXPECT_EQ(a.halvings[0].paired, 0);
+  EXPECT_FALSE(a.halvings[0].paired_within_scatter.has_value());
   EXPECT_NE(metering::summaryMarkdown(a.recs, a.groups, a.halvings).find("no verdict"), std::string::npos);
   fs::remove_all(d);
   fs::remove_all(one);
