@@ -384,10 +384,9 @@ std::string runKey(const ReposeConfig& c) {
   k["angle"] = {c.angle.azimuths, c.angle.pixel, c.angle.band_low, c.angle.band_high, c.angle.min_points,
                 c.angle.min_height_diameters};
   // Input files by content (FNV-1a 64 of the bytes).
-  const auto& digest = fileDigest;
   const auto src = std::filesystem::path(SEEDDEM_SOURCE_DIR);
-  k["params"] = digest(c.params.empty() ? src / "metering/params/paper.toml" : c.params);
-  k["cylinder"] = digest(c.cylinder.empty() ? src / "meshes/repose/cylinder.stl" : c.cylinder);
+  k["params"] = fileDigest(c.params.empty() ? src / "metering/params/paper.toml" : c.params);
+  k["cylinder"] = fileDigest(c.cylinder.empty() ? src / "meshes/repose/cylinder.stl" : c.cylinder);
   k["tube_inner_radius"] = c.tube_inner_radius;
   return k.dump();
 }

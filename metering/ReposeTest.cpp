@@ -356,6 +356,12 @@ std::string hex16(std::uint64_t h) {
   return b;
 }
 constexpr std::uint64_t kFnvBasis = 1469598103934665603ull;
+/// FNV-1a 64 of a text as 16 hex digits.
+std::string textDigest(const std::string& text) {
+  std::uint64_t h = kFnvBasis;
+  for (char ch : text) h = fnv1a(h, static_cast<unsigned char>(ch));
+  return hex16(h);
+}
 }  // namespace
 
 std::string fileDigest(const std::filesystem::path& file) {
@@ -403,11 +409,7 @@ std::string materialsText(const ReposeConfig& c) {
 
 std::string reposeScenario(const ReposeConfig& c) {
   nlohmann::json k;
-  {
-    std::uint64_t h = kFnvBasis;
-    for (char ch : materialsText(c)) h = fnv1a(h, static_cast<unsigned char>(ch));
-    k["materials"] = hex16(h);
-  }
+  k["materials"] = textDigest(materialsText(c));
   k["tube_mesh"] = fileDigest(c.cylinder.empty() ? sourcePath("meshes/repose/cylinder.stl") : c.cylinder);
   k["tube_inner_radius_m"] = c.tube_inner_radius;
   k["fill_m"] = {c.fill_bottom, c.fill_top};
@@ -427,9 +429,7 @@ std::string reposeScenario(const ReposeConfig& c) {
 }
 
 std::string reposeScenarioDigest(const ReposeConfig& cfg) {
-  std::uint64_t h = kFnvBasis;
-  for (char ch : reposeScenario(cfg)) h = fnv1a(h, static_cast<unsigned char>(ch));
-  return hex16(h);
+  return textDigest(reposeScenario(cfg));
 }
 
 dem::ClumpResolution effectiveClump(const ReposeConfig& cfg) {
