@@ -649,6 +649,53 @@ void Simulation::integrate() {
   }
 }
 
+double Simulation::approachSpeedBound(double horizon) const {
+  double vmax = 0.0;
+  for (size_t b = 0; b < bodies_.size(); ++b) {
+    if (bodies_.fixed[b]) continue;
+    const double rb = templates_[static_cast<size_t>(bodies_.templ[b])].bounding_radius;
+    vmax = std::max(vmax, bodies_.v[b].norm() + bodies_.omega[b].norm() * rb);
+  }
+  double vwall = 0.0;
+  if (horizon > 0.0)
+    for (const auto& w : walls_) vwall = std::max(vwall, w->displacementBound(time_, time_ + horizon) / horizon);
+  return 2.0 * (vmax + config_.gravity.norm() * std::max(0.0, horizon)) + vwall;
+}
+
+double Simulation::overlapEquivalentSpeed() const {
+  const Impl& im = *impl_;
+  double v2max = 0.0;  // [m^2/s^2]
+  // m* of two bodies; a fixed body has infinite mass.
+  auto reduced = [&](size_t a, size_t b) {
+    if (bodies_.fixed[a]) return bodies_.mass[b];
+    if (bodies_.fixed[b]) return bodies_.mass[a];
+    return bodies_.mass[a] * bodies_.mass[b] / (bodies_.mass[a] + bodies_.mass[b]);
+  };
+  auto v2 = [](double E_star, double R_star, double m_star, double overlap) {
+    return 16.0 * E_star * std::sqrt(R_star) * std::pow(overlap, 2.5) / (15.0 * m_star);
+  };
+  for (size_t p = 0; p < im.pairs.size(); ++p) {
+    if (!im.pair_active[p]) continue;
+    const auto i = static_cast<size_t>(im.pairs[p].i), j = static_cast<size_t>(im.pairs[p].j);
+    const double ri = spheres_.radius[i], rj = spheres_.radius[j];
+    const double E = materials_.pairUnchecked(spheres_.material[i], spheres_.material[j]).E_star;
+    const auto bi = static_cast<size_t>(spheres_.body[i]), bj = static_cast<size_t>(spheres_.body[j]);
+    if (bodies_.fixed[bi] && bodies_.fixed[bj]) continue;
+    v2max = std::max(v2max, v2(E, ri * rj / (ri + rj), reduced(bi, bj), im.pair_slots[p].overlap));
+  }
+  for (size_t k = 0; k < im.wall_contacts.size(); ++k) {
+    const ContactSlot& s = im.wall_slots[k];
+    if (!s.active) continue;
+    const auto i = static_cast<size_t>(im.wall_contacts[k].sphere);
+    const auto b = static_cast<size_t>(spheres_.body[i]);
+    if (bodies_.fixed[b]) continue;
+    const int wm = walls_[static_cast<size_t>(im.wall_contacts[k].wall)]->material();
+    const double E = materials_.pairUnchecked(spheres_.material[i], wm).E_star;
+    v2max = std::max(v2max, v2(E, spheres_.radius[i], bodies_.mass[b], s.overlap));
+  }
+  return std::sqrt(v2max);
+}
+
 double Simulation::kineticEnergy() const {
   double e = 0.0;
   for (size_t b = 0; b < bodies_.size(); ++b) {

@@ -91,6 +91,20 @@ class Simulation {
   /// recommended fraction.
   std::string setTimeStep(double dt, double max_impact_speed = 0.0);
   double timeStep() const { return dt_; }
+  /// Upper bound [m/s] on the normal approach speed of any contact, now and
+  /// over the next `horizon` seconds: 2 (max over bodies of |v| + |omega|
+  /// bounding radius, plus |g| horizon) plus the fastest wall point
+  /// (displacementBound / horizon). Contacts are dissipative, so between two
+  /// bodies only gravity adds speed; elastic energy stored in overlaps is
+  /// covered by overlapEquivalentSpeed().
+  double approachSpeedBound(double horizon) const;
+  /// Largest speed [m/s] at which a Hertz impact of the contact's two bodies
+  /// would reach the overlap an active contact has now:
+  /// v = sqrt(16 E* sqrt(R*) delta^(5/2) / (15 m*)) (the inverse of
+  /// delta_max = (15 m* v^2 / (16 E* sqrt(R*)))^(2/5), Johnson 1985, §11.4).
+  /// A loaded contact in a pile at rest is then treated as the impact that
+  /// would press it as deep. 0 without contacts.
+  double overlapEquivalentSpeed() const;
 
   /// Checks that every material pair that can meet (body-body, body-wall) is
   /// defined; throws InputError naming the pair otherwise. step() calls it once.

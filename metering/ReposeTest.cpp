@@ -129,6 +129,9 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   if (!(cfg.insert_speed >= 0.0) || !std::isfinite(cfg.insert_speed)) throw InputError("repose: insert speed must be >= 0");
   if (!(cfg.fill_top > cfg.fill_bottom && cfg.fill_bottom >= 0.0)) throw InputError("repose: need 0 <= fill_bottom < fill_top");
   if (cfg.time_step) positiveFinite(*cfg.time_step, "--time-step [s]");
+  if (cfg.time_step && cfg.adaptive_lift_step)
+    throw InputError("repose: --lift-step adaptive recomputes the step in the lift; it cannot be combined with --time-step");
+  if (cfg.lift_step_check < 1) throw InputError("repose: the lift-step check interval must be >= 1 step");
   const auto t_start = std::chrono::steady_clock::now();
 
   // Materials: one per seed shape (rolling friction per shape and pair).
@@ -233,7 +236,25 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
       ++next;
     }
   };
-  for (long k = 0; k < max_steps && phase != Phase::Done; ++k) {
+  // Adaptive lift step: sampling and the time limit go by simulated time from
+  // the lift on (with a fixed step they go by step count, as before).
+  bool adaptive = false;
+  double next_sample = 0.0;
+  double max_dt = 0.0;  // [s] largest step the estimate can give (the Rayleigh bound), set at the lift
+  auto adaptStep = [&] {
+    const double horizon = cfg.lift_step_check * max_dt;
+    const double v = std::max(sim.approachSpeedBound(horizon), sim.overlapEquivalentSpeed());
+    if (!std::isfinite(v)) return;  // a wall without a motion bound: keep the step as it is
+    const auto est = sim.estimateTimeStep(v);
+    sim.setTimeStep(est.recommended, v);
+    if (res.lift_step_min == 0.0 || est.recommended < res.lift_step_min) {
+      res.lift_step_min = est.recommended;
+      res.lift_step_speed = v;
+    }
+    res.lift_step_max = std::max(res.lift_step_max, est.recommended);
+  };
+  long lift_k = 0;
+  for (long k = 0; phase != Phase::Done && (adaptive ? sim.time() < cfg.time_limit : k < max_steps); ++k) {
     if (phase == Phase::Fill && (k % 8) == 0) {
       insertDue();
       if (next == templates.size()) {
@@ -241,8 +262,14 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
         res.fill_end = sim.time();
       }
     }
+    if (adaptive && (lift_k++ % cfg.lift_step_check) == 0) adaptStep();
     sim.step();
-    if (k % sample_every != 0) continue;
+    if (adaptive) {
+      if (sim.time() < next_sample) continue;
+      next_sample += cfg.sample_interval;
+    } else if (k % sample_every != 0) {
+      continue;
+    }
     // Time series and phase changes, every sample_interval.
     const double t = sim.time();
     const double tube_bottom = lift.displacement(t).z();
@@ -272,6 +299,12 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
       sim.setWallMotion(tube_id, lift);
       res.lift_start = t;
       phase = Phase::Lift;
+      if (cfg.adaptive_lift_step) {
+        adaptive = true;
+        next_sample = t + cfg.sample_interval;
+        max_dt = dem::TimeStepEstimate::kRecommendedFraction * sim.estimateTimeStep(1.0).rayleigh;
+        res.lift_steps = -sim.stepCount();
+      }
       if (!cfg.quiet) spdlog::info("repose: fill at rest at t = {:.3f} s (v_rms {:.2e} m/s), lifting at {} m/s", t, vrms, cfg.lift_speed);
     } else if (phase == Phase::Lift && inside == 0 && tube_bottom > top + cfg.clearance) {
       // All seeds out of the tube and the tube clear of the pile. (Seeds jammed
@@ -289,14 +322,21 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
       const auto now = std::chrono::steady_clock::now();
       if (std::chrono::duration<double>(now - last_log).count() > 10.0) {
         last_log = now;
-        spdlog::info("repose: t = {:.3f} s, {} seeds, v_rms {:.2e} m/s, {} inside the tube, {:.0f} steps/s", t,
+        spdlog::info("repose: t = {:.3f} s, {} seeds, v_rms {:.2e} m/s, {} inside the tube, {:.0f} steps/s{}", t,
                      B.size(), vrms, inside,
                      static_cast<double>(sim.stepCount()) /
-                         std::chrono::duration<double>(now - t_start).count());
+                         std::chrono::duration<double>(now - t_start).count(),
+                     adaptive ? fmt::format(", step {:.3g} s", sim.timeStep()) : std::string());
       }
     }
   }
   res.steps = sim.stepCount();
+  if (adaptive) {
+    res.lift_steps += res.steps;
+    if (!cfg.quiet)
+      spdlog::info("repose: adaptive lift step {:.3g} to {:.3g} s (the smallest at an impact speed of {:.3g} m/s), {} steps from the lift on",
+                   res.lift_step_min, res.lift_step_max, res.lift_step_speed, res.lift_steps);
+  }
   res.rebuilds = sim.neighborRebuilds();
   res.spheres = static_cast<int>(sim.spheres().size());
   if (!res.settled && !cfg.quiet)
@@ -419,6 +459,8 @@ std::string reposeScenario(const ReposeConfig& c) {
   k["settle_limit_s"] = c.settle_limit;
   k["clearance_m"] = c.clearance;
   k["time_step_s"] = c.time_step ? nlohmann::json(*c.time_step) : nlohmann::json("recommended");
+  // Only when on, so that records made before the option keep their digest.
+  if (c.adaptive_lift_step) k["lift_time_step"] = {{"adaptive_check_steps", c.lift_step_check}};
   k["sample_interval_s"] = c.sample_interval;  // also when the lift starts and rest is checked
   k["angle"] = {{"azimuths", c.angle.azimuths},
                 {"pixel_m", c.angle.pixel},
@@ -457,6 +499,14 @@ std::string reposeJson(const ReposeConfig& cfg, const ReposeResult& r) {
   j["scenario_digest"] = reposeScenarioDigest(cfg);
   j["time_limit_s"] = cfg.time_limit;
   j["time_step_s"] = r.time_step;
+  if (cfg.adaptive_lift_step) {
+    j["lift_time_step"] = {{"policy", "adaptive"},
+                           {"check_steps", cfg.lift_step_check},
+                           {"min_s", r.lift_step_min},
+                           {"max_s", r.lift_step_max},
+                           {"speed_at_min_m_s", r.lift_step_speed},
+                           {"steps", r.lift_steps}};
+  }
   j["steps"] = r.steps;
   j["neighbor_rebuilds"] = r.rebuilds;
   if (cfg.skin > 0.0) j["skin_m"] = cfg.skin;

@@ -54,6 +54,15 @@ struct ReposeConfig {
   /// Multiplies the seeds' shear modulus (reduced-stiffness option; 1 = paper).
   double stiffness_scale = 1.0;
   std::optional<double> time_step; ///< [s]; default: the recommended step
+  /// Step during the lift and the rest that follows. false (default): the
+  /// fill's step throughout. true ("--lift-step adaptive"): from the lift on,
+  /// every `lift_step_check` steps the recommended step is recomputed from the
+  /// state (Simulation::approachSpeedBound over the next check interval and
+  /// overlapEquivalentSpeed, the larger of the two as the impact speed), so
+  /// that slow lifts take fewer steps; the fill is the same as without it.
+  /// Not with a fixed time_step.
+  bool adaptive_lift_step = false;
+  int lift_step_check = 100;       ///< [steps] between re-estimates of the adaptive lift step
   int threads = 0;
   /// Neighbour-list skin [m]; 0 = the solver's default (0.4 x smallest sphere radius).
   double skin = 0.0;
@@ -82,7 +91,11 @@ struct ReposeResult {
   double fill_end = 0.0;      ///< [s] last seed generated
   long steps = 0;
   long rebuilds = 0;          ///< neighbour-list rebuilds
-  double time_step = 0.0;
+  double time_step = 0.0;     ///< [s] of the fill (and of the whole run without the adaptive lift step)
+  /// Adaptive lift step: smallest and largest step taken from the lift on [s],
+  /// the steps taken from the lift on, and the impact speed behind the smallest step [m/s].
+  double lift_step_min = 0.0, lift_step_max = 0.0, lift_step_speed = 0.0;
+  long lift_steps = 0;
   double wall_time = 0.0;     ///< [s]
   int seeds = 0;
   int spheres = 0;

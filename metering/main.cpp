@@ -113,6 +113,11 @@ int main(int argc, char** argv) {
   repose->add_option("--stiffness-scale", rc.stiffness_scale, "multiply the seed shear modulus (reduced-stiffness option)")
       ->capture_default_str();
   repose->add_option("--time-step", rc.time_step, "time step [s] (default: recommended)");
+  std::string lift_step = "fill";
+  repose->add_option("--lift-step", lift_step,
+                     "step in the lift: fill (the fill's step) | adaptive (recomputed from the seeds' speeds, docs/theory.md)")
+      ->check(CLI::IsMember({"fill", "adaptive"}))
+      ->capture_default_str();
   repose->add_option("-t,--threads", rc.threads, "OpenMP threads (0 = all cores)");
   repose->add_option("--skin", rc.skin, "neighbour-list skin [m] (default 0.4 x smallest sphere radius)");
   repose->add_option("--json", json_file, "write the results as JSON");
@@ -147,6 +152,10 @@ int main(int argc, char** argv) {
   cal->add_option("--runs-dir", cal_runs, "keep one JSON per run here; finished runs are reused (resume)");
   cal->add_option("--seeds", cc.base.seeds, "seeds per run")->capture_default_str();
   cal->add_option("--lift-speed", cc.base.lift_speed, "cylinder lift speed [m/s]")->capture_default_str();
+  std::string cal_lift_step = "fill";
+  cal->add_option("--lift-step", cal_lift_step, "step in the lift: fill | adaptive (as for repose)")
+      ->check(CLI::IsMember({"fill", "adaptive"}))
+      ->capture_default_str();
   cal->add_option("--params", cc.base.params, "materials and pairs file (default metering/params/paper.toml)");
   cal->add_option("--mu-r-pair", cal_pair_mu, "fixed inter-shape rolling friction, e.g. horse-tooth:prism=0.0092");
   cal->add_option("--clump-spacing", cc.base.clump.row_spacing, "clump in-row spacing / diameter (docs/seeds.md)")
@@ -242,6 +251,7 @@ int main(int argc, char** argv) {
         std::filesystem::create_directories(svg_dir, ec);
         if (ec) throw dem::InputError(svg_dir + ": cannot create the figure folder: " + ec.message());
       }
+      rc.adaptive_lift_step = lift_step == "adaptive";
       const auto r = metering::runRepose(rc);
       const std::string js = metering::reposeJson(rc, r);
       if (!json_file.empty()) std::ofstream(json_file) << js << "\n";
@@ -257,6 +267,7 @@ int main(int argc, char** argv) {
         std::printf("no angle: %s\n", r.angle_error.c_str());
     } else if (*calibrate) {
       if (cal_mu.empty() && cal_from.empty()) throw dem::InputError("calibrate repose: give --mu-r (the sweep) or --from (runs already made)");
+      cc.base.adaptive_lift_step = cal_lift_step == "adaptive";
       if (!cal_mu.empty()) cc.mu_r = metering::parseSweep(cal_mu);
       cc.measured = metering::parseMeasuredAngle(cal_measured);
       if (cal_fit == "linear") cc.degree = 1;

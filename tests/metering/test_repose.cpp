@@ -12,6 +12,8 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
@@ -58,6 +60,45 @@ TEST(Repose, SmallRunIsDeterministicAcrossThreadsAndEndsAtRest) {
   const std::string version = j["code_version"].get<std::string>();
   EXPECT_NE(version.find(metering::projectVersion()), std::string::npos) << version;
   EXPECT_NE(version.find(metering::gitDescribe()), std::string::npos) << version;
+}
+
+// The adaptive lift step leaves the fill alone, takes larger steps in the
+// (slow) lift, and is as deterministic as the fixed one.
+TEST(Repose, AdaptiveLiftStepKeepsTheFillAndTakesFewerSteps) {
+  const auto fixed = metering::runRepose(smallConfig(1));
+  auto cfg = smallConfig(1);
+  cfg.adaptive_lift_step = true;
+  const auto a = metering::runRepose(cfg);
+  cfg.threads = 2;
+  const auto b = metering::runRepose(cfg);  // the step is a max over bodies and contacts: any order
+  std::printf("[adaptive lift step] steps %ld (fixed %ld), lift step %.3g..%.3g s (fill %.3g s), angle %.2f (fixed %.2f)\n",
+              a.steps, fixed.steps, a.lift_step_min, a.lift_step_max, a.time_step, a.angle.angle_deg,
+              fixed.angle.angle_deg);
+  EXPECT_EQ(a.lift_start, fixed.lift_start);  // the same fill, bitwise
+  const size_t n_fill = static_cast<size_t>(
+      std::find(fixed.series.time.begin(), fixed.series.time.end(), fixed.lift_start) - fixed.series.time.begin());
+  ASSERT_LT(n_fill, fixed.series.time.size());
+  for (size_t k = 0; k <= n_fill; ++k) ASSERT_EQ(a.series.kinetic[k], fixed.series.kinetic[k]) << k;
+  EXPECT_TRUE(a.settled);
+  EXPECT_EQ(a.series.inside.back(), 0);
+  EXPECT_EQ(a.time_step, fixed.time_step);
+  EXPECT_GT(a.lift_step_max, fixed.time_step) << "the lift is slower than the fill's impacts";
+  EXPECT_LE(a.lift_step_min, a.lift_step_max);
+  EXPECT_LT(a.steps, fixed.steps);
+  EXPECT_GT(a.lift_steps, 0);
+  EXPECT_LT(a.lift_steps, a.steps);
+  EXPECT_EQ(a.steps, b.steps);
+  EXPECT_EQ(a.radial_distance, b.radial_distance);
+  // Samples stay sample_interval apart in simulated time after the lift too.
+  for (size_t k = n_fill + 1; k + 1 < a.series.time.size(); ++k)
+    ASSERT_NEAR(a.series.time[k + 1] - a.series.time[k], cfg.sample_interval, a.lift_step_max) << k;
+  const auto j = nlohmann::json::parse(metering::reposeJson(cfg, a));
+  ASSERT_TRUE(j.contains("lift_time_step"));
+  EXPECT_EQ(j["lift_time_step"]["steps"].get<long>(), a.lift_steps);
+  EXPECT_FALSE(nlohmann::json::parse(metering::reposeJson(smallConfig(1), fixed)).contains("lift_time_step"));
+  // A fixed step and the adaptive lift step exclude each other.
+  cfg.time_step = 1e-6;
+  EXPECT_THROW(metering::runRepose(cfg), dem::InputError);
 }
 
 TEST(Repose, RadialProfileCountsEachShapeInItsRing) {
@@ -117,6 +158,7 @@ TEST(Repose, ScenarioDigestChangesWithWhatShapesThePileOnly) {
   differs([](auto& c) { c.rest_speed = 0.001; }, "rest criterion");
   differs([](auto& c) { c.clearance = 0.02; }, "clearance");
   differs([](auto& c) { c.time_step = 1e-6; }, "fixed time step");
+  differs([](auto& c) { c.adaptive_lift_step = true; }, "adaptive lift step");
   differs([](auto& c) { c.angle.azimuths = 4; }, "azimuths");
   differs([](auto& c) { c.angle.band_high = 0.7; }, "fit band");
   differs([](auto& c) { c.sample_interval = 0.02; }, "sampling (rest and the lift start are checked on it)");
