@@ -654,11 +654,14 @@ double Simulation::approachSpeedBound(double horizon) const {
   for (size_t b = 0; b < bodies_.size(); ++b) {
     if (bodies_.fixed[b]) continue;
     const double rb = templates_[static_cast<size_t>(bodies_.templ[b])].bounding_radius;
-    vmax = std::max(vmax, bodies_.v[b].norm() + bodies_.omega[b].norm() * rb);
+    const double u = bodies_.v[b].norm() + bodies_.omega[b].norm() * rb;
+    if (!std::isfinite(u)) return std::numeric_limits<double>::infinity();  // a body that blew up
+    vmax = std::max(vmax, u);
   }
   double vwall = 0.0;
   if (horizon > 0.0)
     for (const auto& w : walls_) vwall = std::max(vwall, w->displacementBound(time_, time_ + horizon) / horizon);
+  if (!std::isfinite(vwall)) return std::numeric_limits<double>::infinity();
   return 2.0 * (vmax + config_.gravity.norm() * std::max(0.0, horizon)) + vwall;
 }
 
@@ -681,7 +684,8 @@ double Simulation::overlapEquivalentSpeed() const {
     const double E = materials_.pairUnchecked(spheres_.material[i], spheres_.material[j]).E_star;
     const auto bi = static_cast<size_t>(spheres_.body[i]), bj = static_cast<size_t>(spheres_.body[j]);
     if (bodies_.fixed[bi] && bodies_.fixed[bj]) continue;
-    v2max = std::max(v2max, v2(E, ri * rj / (ri + rj), reduced(bi, bj), im.pair_slots[p].overlap));
+    const double u = v2(E, ri * rj / (ri + rj), reduced(bi, bj), im.pair_slots[p].overlap);
+    if (!(u <= v2max)) v2max = std::isnan(u) ? std::numeric_limits<double>::infinity() : u;
   }
   for (size_t k = 0; k < im.wall_contacts.size(); ++k) {
     const ContactSlot& s = im.wall_slots[k];
@@ -691,9 +695,10 @@ double Simulation::overlapEquivalentSpeed() const {
     if (bodies_.fixed[b]) continue;
     const int wm = walls_[static_cast<size_t>(im.wall_contacts[k].wall)]->material();
     const double E = materials_.pairUnchecked(spheres_.material[i], wm).E_star;
-    v2max = std::max(v2max, v2(E, spheres_.radius[i], bodies_.mass[b], s.overlap));
+    const double u = v2(E, spheres_.radius[i], bodies_.mass[b], s.overlap);
+    if (!(u <= v2max)) v2max = std::isnan(u) ? std::numeric_limits<double>::infinity() : u;
   }
-  return std::sqrt(v2max);
+  return std::isfinite(v2max) ? std::sqrt(v2max) : std::numeric_limits<double>::infinity();
 }
 
 double Simulation::kineticEnergy() const {

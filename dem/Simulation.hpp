@@ -91,15 +91,18 @@ class Simulation {
   /// recommended fraction.
   std::string setTimeStep(double dt, double max_impact_speed = 0.0);
   double timeStep() const { return dt_; }
-  /// Upper bound [m/s] on the normal approach speed of any contact, now and
-  /// over the next `horizon` seconds: 2 (max over bodies of |v| + |omega|
-  /// bounding radius, plus |g| horizon) plus the fastest wall point
-  /// (displacementBound / horizon). Contacts are dissipative, so between two
-  /// bodies only gravity adds speed; elastic energy stored in overlaps is
-  /// covered by overlapEquivalentSpeed().
+  /// Estimate [m/s] of the largest normal approach speed of any contact, now
+  /// and over the next `horizon` (> 0) seconds: 2 (max over bodies of |v| +
+  /// |omega| bounding radius, plus |g| horizon) plus the mean speed of the
+  /// fastest wall over the horizon (displacementBound / horizon). A bound for
+  /// the current state; over the horizon contacts can still pass speed on
+  /// (a heavier seed to a lighter one, sliding turned into rolling, a moving
+  /// wall, released overlap energy), which the factor 2 and the step's own
+  /// safety factor cover in practice. Infinity if a body's speed or a wall's
+  /// bound is not finite.
   double approachSpeedBound(double horizon) const;
   /// Largest speed [m/s] at which a Hertz impact of the contact's two bodies
-  /// would reach the overlap an active contact has now:
+  /// would reach the overlap an active contact has now (infinity if not finite):
   /// v = sqrt(16 E* sqrt(R*) delta^(5/2) / (15 m*)) (the inverse of
   /// delta_max = (15 m* v^2 / (16 E* sqrt(R*)))^(2/5), Johnson 1985, §11.4).
   /// A loaded contact in a pile at rest is then treated as the impact that

@@ -243,8 +243,9 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   double max_dt = 0.0;  // [s] largest step the estimate can give (the Rayleigh bound), set at the lift
   auto adaptStep = [&] {
     const double horizon = cfg.lift_step_check * max_dt;
-    const double v = std::max(sim.approachSpeedBound(horizon), sim.overlapEquivalentSpeed());
-    if (!std::isfinite(v)) return;  // a wall without a motion bound: keep the step as it is
+    // The sum: a loaded contact can release its stored energy into a body that already moves.
+    const double v = sim.approachSpeedBound(horizon) + sim.overlapEquivalentSpeed();
+    if (!std::isfinite(v)) return;  // a wall without a motion bound or a body that blew up: keep the step
     const auto est = sim.estimateTimeStep(v);
     sim.setTimeStep(est.recommended, v);
     if (res.lift_step_min == 0.0 || est.recommended < res.lift_step_min) {
@@ -266,7 +267,7 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
     sim.step();
     if (adaptive) {
       if (sim.time() < next_sample) continue;
-      next_sample += cfg.sample_interval;
+      while (next_sample <= sim.time()) next_sample += cfg.sample_interval;
     } else if (k % sample_every != 0) {
       continue;
     }
@@ -362,7 +363,13 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
       w->setAttribute("shape", cfg.shape);
       w->setAttribute("seed", static_cast<long long>(cfg.seed));
       w->setAttribute("lift_speed_m_s", cfg.lift_speed);
-      w->setAttribute("time_step_s", dt);
+      w->setAttribute("time_step_s", dt);  // of the fill (and of the whole run without the adaptive lift step)
+      if (cfg.adaptive_lift_step) {
+        w->setAttribute("lift_time_step", "adaptive");
+        w->setAttribute("lift_time_step_min_s", res.lift_step_min);
+        w->setAttribute("lift_time_step_max_s", res.lift_step_max);
+        w->setAttribute("lift_steps", static_cast<long long>(res.lift_steps));
+      }
       writeState(*w, sim, true, contacts);
       w->close();
     }

@@ -240,6 +240,10 @@ TEST(Calibration, ResumesFromTheRunsFolderAndReportsAMissingFit) {
   c.base.lift_speed = 0.12;  // a different test: nothing may be reused
   const auto e = metering::runCalibration(c);
   for (const auto& r : e.runs) EXPECT_FALSE(r.reused);
+  c.base.lift_speed = 0.1;
+  c.base.adaptive_lift_step = true;  // the same test with the other lift step: nothing may be reused
+  const auto g = metering::runCalibration(c);
+  for (const auto& r : g.runs) EXPECT_FALSE(r.reused);
   c.mu_r = {0.1, 0.1};
   EXPECT_THROW(metering::runCalibration(c), dem::InputError);
   std::filesystem::remove_all(d);
