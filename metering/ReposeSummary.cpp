@@ -29,11 +29,15 @@ std::string fmt(const char* f, double v) {
   return b;
 }
 
-/// The scenario digest of the defaults with parameter file `params`.
-std::string defaultScenarioDigest(const fs::path& params) {
+/// The scenario of the defaults with parameter file `params`, and its digest.
+struct DefaultScenario {
+  std::string digest;
+  nlohmann::json scenario;
+};
+DefaultScenario defaultScenario(const fs::path& params) {
   ReposeConfig defaults;
   defaults.params = params;
-  return reposeScenarioDigest(defaults);
+  return {reposeScenarioDigest(defaults), nlohmann::json::parse(reposeScenario(defaults))};
 }
 
 /// A file in a folder that is JSON but not a repose record: skipped there.
@@ -93,22 +97,29 @@ std::string label(const ReposeRecord& r, bool with_lift = true) {
   const dem::ClumpResolution def;
   if (!same(r.clump.row_spacing, def.row_spacing) || r.clump.extra_rows != def.extra_rows)
     add(s, ", clump ", fmt("%.3g", r.clump.row_spacing), "/", std::to_string(r.clump.extra_rows));
-  if (!r.default_scenario) add(s, ", scenario ", r.scenario_digest.substr(0, 8));
+  if (!r.default_scenario) {
+    add(s, ", scenario ", r.scenario_digest.substr(0, 8));
+    if (!r.scenario_changes.empty()) {
+      s += " (";
+      for (size_t k = 0; k < r.scenario_changes.size(); ++k) add(s, k ? ", " : "", r.scenario_changes[k]);
+      s += ")";
+    }
+  }
   return s;
 }
 
 }  // namespace
 
 namespace {
-ReposeRecord readRecord(const fs::path& file, const fs::path& params, const std::string& default_digest);
+ReposeRecord readRecord(const fs::path& file, const fs::path& params, const DefaultScenario& def);
 }  // namespace
 
 ReposeRecord readReposeRecord(const fs::path& file, const fs::path& params) {
-  return readRecord(file, params, defaultScenarioDigest(params));
+  return readRecord(file, params, defaultScenario(params));
 }
 
 namespace {
-ReposeRecord readRecord(const fs::path& file, const fs::path& params, const std::string& default_digest) {
+ReposeRecord readRecord(const fs::path& file, const fs::path& params, const DefaultScenario& def) {
   const std::string where = file.string() + ": ";
   nlohmann::json j;
   {
@@ -187,9 +198,18 @@ ReposeRecord readRecord(const fs::path& file, const fs::path& params, const std:
     r.scenario_digest = j["scenario_digest"].get<std::string>();
     r.scenario_recorded = true;
   } else {
-    r.scenario_digest = default_digest;
+    r.scenario_digest = def.digest;
   }
-  r.default_scenario = r.scenario_digest == default_digest;
+  r.default_scenario = r.scenario_digest == def.digest;
+  // What differs from the defaults, by key, when the record says what it ran.
+  if (!r.default_scenario && j.contains("scenario") && j["scenario"].is_object()) {
+    const auto& sc = j["scenario"];
+    for (const auto& [k, v] : sc.items())
+      if (!def.scenario.contains(k) || def.scenario[k] != v) r.scenario_changes.push_back(k);
+    for (const auto& [k, v] : def.scenario.items())
+      if (!sc.contains(k)) r.scenario_changes.push_back(k);
+    std::sort(r.scenario_changes.begin(), r.scenario_changes.end());
+  }
 
   // Rolling friction: the record's table (what the run used), else the
   // parameter file's with the record's "mu_r" applied (what the run did).
@@ -274,10 +294,10 @@ std::vector<RecordFile> listRecordFiles(const std::vector<fs::path>& from) {
 
 std::vector<ReposeRecord> readReposeRecords(const std::vector<fs::path>& from, const fs::path& params) {
   std::vector<ReposeRecord> out;
-  const std::string default_digest = defaultScenarioDigest(params);
+  const DefaultScenario def = defaultScenario(params);
   for (const auto& [f, listed] : listRecordFiles(from)) {
     try {
-      out.push_back(readRecord(f, params, default_digest));
+      out.push_back(readRecord(f, params, def));
     } catch (const NotARecord& e) {
       if (!listed) throw;
       spdlog::warn("summarize: skipped {}", e.what());

@@ -47,6 +47,10 @@ struct ReposeRecord {
   std::string scenario_digest;
   bool scenario_recorded = false;
   bool default_scenario = true;     ///< digest equals that of the defaults (label shows it otherwise)
+  /// Keys of the record's `scenario` that differ from the defaults' (or that
+  /// only one of them has), sorted; shown in the label. Empty when the record
+  /// has no `scenario` or it is the default.
+  std::vector<std::string> scenario_changes;
 };
 
 /// A JSON file to read as a run record; `listed` when it was found by

@@ -273,6 +273,7 @@ TEST(ReposeSummary, RunsOfAnotherScenarioFormTheirOwnGroup) {
   a["scenario_digest"] = metering::reposeScenarioDigest(defaults);
   auto b = record("horse-tooth", 3, 0.01, 29.0);
   b["scenario_digest"] = metering::reposeScenarioDigest(slower_fill);
+  b["scenario"] = nlohmann::json::parse(metering::reposeScenario(slower_fill));
   write(d / "legacy.json", legacy);
   write(d / "a.json", a);
   write(d / "b.json", b);
@@ -283,7 +284,21 @@ TEST(ReposeSummary, RunsOfAnotherScenarioFormTheirOwnGroup) {
   EXPECT_EQ(x.groups[0].label.find("scenario"), std::string::npos) << x.groups[0].label;
   EXPECT_EQ(x.recs[x.groups[1].members[0]].seed, 3u);
   const std::string tag = "scenario " + metering::reposeScenarioDigest(slower_fill).substr(0, 8);
-  EXPECT_NE(x.groups[1].label.find(tag), std::string::npos) << x.groups[1].label;
+  EXPECT_NE(x.groups[1].label.find(tag + " (rate_per_s)"), std::string::npos) << x.groups[1].label;
+  // The label names every key that differs, sorted, including one the defaults lack.
+  metering::ReposeConfig adaptive_slow = slower_fill;
+  adaptive_slow.adaptive_lift_step = true;
+  auto c = record("horse-tooth", 5, 0.01, 28.0);
+  c["scenario_digest"] = metering::reposeScenarioDigest(adaptive_slow);
+  c["scenario"] = nlohmann::json::parse(metering::reposeScenario(adaptive_slow));
+  write(d / "c.json", c);
+  const auto y = analyse(d);
+  ASSERT_EQ(y.groups.size(), 3u);
+  bool found = false;
+  for (const auto& g : y.groups)
+    found = found || g.label.find(" (lift_time_step, rate_per_s)") != std::string::npos;
+  EXPECT_TRUE(found);
+  fs::remove(d / "c.json");
   auto bad = record("horse-tooth", 4, 0.01, 25.0);
   bad["scenario_digest"] = 7;
   write(d / "bad.json", bad);
