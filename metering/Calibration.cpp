@@ -853,6 +853,7 @@ std::string calibrationJson(const CalibrationConfig& cfg, const CalibrationResul
   j["shape"] = cfg.pair ? "mix 50:50" : cfg.base.shape;
   j["seeds"] = cfg.base.seeds;
   j["lift_speed_m_s"] = cfg.base.lift_speed;
+  j["lift_time_step"] = cfg.base.adaptive_lift_step ? "adaptive" : "fill";
   j["stiffness_scale"] = cfg.base.stiffness_scale;
   {
     // Runs read with --from: where they came from, and no seed scheme.

@@ -240,10 +240,12 @@ TEST(Calibration, ResumesFromTheRunsFolderAndReportsAMissingFit) {
   c.base.lift_speed = 0.12;  // a different test: nothing may be reused
   const auto e = metering::runCalibration(c);
   for (const auto& r : e.runs) EXPECT_FALSE(r.reused);
+  EXPECT_EQ(nlohmann::json::parse(metering::calibrationJson(c, e))["lift_time_step"], "fill");
   c.base.lift_speed = 0.1;
   c.base.adaptive_lift_step = true;  // the same test with the other lift step: nothing may be reused
   const auto g = metering::runCalibration(c);
   for (const auto& r : g.runs) EXPECT_FALSE(r.reused);
+  EXPECT_EQ(nlohmann::json::parse(metering::calibrationJson(c, g))["lift_time_step"], "adaptive");
   c.mu_r = {0.1, 0.1};
   EXPECT_THROW(metering::runCalibration(c), dem::InputError);
   std::filesystem::remove_all(d);
