@@ -34,8 +34,8 @@ struct ReposeConfig {
   /// lowers it by 3.3 deg. For horse-tooth seeds halving it raises the mean
   /// of three same-fill piles by 1.7 deg, more than their pooled sd (1.2 deg)
   /// and with a 3.5x smaller scatter at 0.005: 0.01 m/s is not quasi-static
-  /// for clumps, and one fill at 0.0025 rose by a further 0.6 deg (0.005 not
-  /// shown quasi-static either); use 0.005 or slower for clump calibrations
+  /// for clumps, and two fills at 0.0025 rose by a further 0.61 and 0.54 deg
+  /// (0.005 not quasi-static either); use 0.005 or slower for clump calibrations
   /// (docs/validation.md, lift-speed study, which says why the default has
   /// not moved).
   double lift_speed = 0.01;
