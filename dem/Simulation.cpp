@@ -674,8 +674,10 @@ double Simulation::overlapEquivalentSpeed() const {
     if (bodies_.fixed[b]) return bodies_.mass[a];
     return bodies_.mass[a] * bodies_.mass[b] / (bodies_.mass[a] + bodies_.mass[b]);
   };
-  auto v2 = [](double E_star, double R_star, double m_star, double overlap) {
-    return 16.0 * E_star * std::sqrt(R_star) * std::pow(overlap, 2.5) / (15.0 * m_star);
+  // Keeps the largest v^2 of a contact; a NaN (a blown-up state) counts as infinite.
+  auto keep = [&](double E_star, double R_star, double m_star, double overlap) {
+    const double u = 16.0 * E_star * std::sqrt(R_star) * std::pow(overlap, 2.5) / (15.0 * m_star);
+    if (!(u <= v2max)) v2max = std::isnan(u) ? std::numeric_limits<double>::infinity() : u;
   };
   for (size_t p = 0; p < im.pairs.size(); ++p) {
     if (!im.pair_active[p]) continue;
@@ -684,8 +686,7 @@ double Simulation::overlapEquivalentSpeed() const {
     const double E = materials_.pairUnchecked(spheres_.material[i], spheres_.material[j]).E_star;
     const auto bi = static_cast<size_t>(spheres_.body[i]), bj = static_cast<size_t>(spheres_.body[j]);
     if (bodies_.fixed[bi] && bodies_.fixed[bj]) continue;
-    const double u = v2(E, ri * rj / (ri + rj), reduced(bi, bj), im.pair_slots[p].overlap);
-    if (!(u <= v2max)) v2max = std::isnan(u) ? std::numeric_limits<double>::infinity() : u;
+    keep(E, ri * rj / (ri + rj), reduced(bi, bj), im.pair_slots[p].overlap);
   }
   for (size_t k = 0; k < im.wall_contacts.size(); ++k) {
     const ContactSlot& s = im.wall_slots[k];
@@ -695,8 +696,7 @@ double Simulation::overlapEquivalentSpeed() const {
     if (bodies_.fixed[b]) continue;
     const int wm = walls_[static_cast<size_t>(im.wall_contacts[k].wall)]->material();
     const double E = materials_.pairUnchecked(spheres_.material[i], wm).E_star;
-    const double u = v2(E, spheres_.radius[i], bodies_.mass[b], s.overlap);
-    if (!(u <= v2max)) v2max = std::isnan(u) ? std::numeric_limits<double>::infinity() : u;
+    keep(E, spheres_.radius[i], bodies_.mass[b], s.overlap);
   }
   return std::isfinite(v2max) ? std::sqrt(v2max) : std::numeric_limits<double>::infinity();
 }

@@ -57,8 +57,8 @@ struct ReposeConfig {
   /// Step during the lift and the rest that follows. false (default): the
   /// fill's step throughout. true ("--lift-step adaptive"): from the lift on,
   /// every `lift_step_check` steps the recommended step is recomputed from the
-  /// state (Simulation::approachSpeedBound over the next check interval and
-  /// overlapEquivalentSpeed, the larger of the two as the impact speed), so
+  /// state (Simulation::approachSpeedBound over the next check interval plus
+  /// overlapEquivalentSpeed as the impact speed), so
   /// that slow lifts take fewer steps; the fill is the same as without it.
   /// Not with a fixed time_step.
   bool adaptive_lift_step = false;
