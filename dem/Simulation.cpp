@@ -94,10 +94,15 @@ struct Simulation::Impl {
   bool list_dirty = true;
   double skin = 0.0;
 
-  // Wall contacts of the current step, sorted by (sphere, wall, patch).
-  std::vector<WallContact> wall_contacts, wall_contacts_prev;
-  std::vector<kernels::ContactHistory> wall_history, wall_history_prev;
-  std::vector<ContactSlot> wall_slots;
+  // Wall contacts of the current step per block of kWallBlock spheres, each
+  // block sorted by (sphere, wall, patch): the blocks in order are the step's
+  // wall contacts in key order. The previous step's blocks carry the history.
+  struct WallBlock {
+    std::vector<WallContact> contacts;
+    std::vector<kernels::ContactHistory> history;  // index-aligned with contacts
+    std::vector<ContactSlot> slots;                // index-aligned with contacts
+  };
+  std::vector<WallBlock> wall_blocks, wall_blocks_prev;
 
   // Verlet-style candidates per block of spheres and per wall: spheres within
   // r + skin of the wall at the last build (only walls with a finite displacement bound).
@@ -300,28 +305,6 @@ void Simulation::setBodyVelocity(int b, const Vec3& v, const Vec3& omega) {
   bodies_.L[i] = R * bodies_.inertia[i].cwiseProduct(R.transpose() * omega);
 }
 
-void Simulation::updateSpherePositions() {
-  // Also tracks the largest sphere displacement since the last neighbour-list
-  // build (one pass instead of two).
-  Impl& im = *impl_;
-  const bool track = im.x_at_build.size() == spheres_.size();
-  const auto nb = static_cast<int64_t>(bodies_.size());
-  double m2 = 0.0;
-#pragma omp parallel for schedule(static) num_threads(im.threads) reduction(max : m2)
-  for (int64_t b = 0; b < nb; ++b) {
-    const Mat3& R = im.R[static_cast<size_t>(b)];
-    const Vec3& xb = bodies_.x[static_cast<size_t>(b)];
-    const int32_t s0 = bodies_.first_sphere[static_cast<size_t>(b)];
-    const int32_t s1 = s0 + bodies_.sphere_count[static_cast<size_t>(b)];
-    for (int32_t s = s0; s < s1; ++s) {
-      const auto ss = static_cast<size_t>(s);
-      spheres_.x[ss] = xb + R * spheres_.offset[ss];
-      if (track) m2 = std::max(m2, (spheres_.x[ss] - im.x_at_build[ss]).squaredNorm());
-    }
-  }
-  im.max_disp2 = track ? m2 : std::numeric_limits<double>::infinity();
-}
-
 void Simulation::step() {
   if (!validated_) {
     validate();
@@ -333,8 +316,7 @@ void Simulation::step() {
   }
   for (auto& w : walls_) w->setTime(time_);
   computeForces();
-  integrate();
-  updateSpherePositions();
+  advanceBodies();
   time_ += dt_;
   ++steps_;
 }
@@ -432,111 +414,123 @@ void Simulation::computeForces() {
   }
 
   const double dt = dt_;
-  // --- 2. sphere-sphere contacts, one independent evaluation per pair -------
+  // --- 2./3. sphere-sphere and sphere-wall contacts in one parallel region ---
+  // Every contact is evaluated on its own (pairs by index, walls per block of
+  // spheres), so the results do not depend on the thread count.
   const auto np = static_cast<int64_t>(im.pairs.size());
+  const int32_t nblocks = (ns + kWallBlock - 1) / kWallBlock;
+  std::swap(im.wall_blocks, im.wall_blocks_prev);
+  im.wall_blocks.resize(walls_.empty() ? 0 : static_cast<size_t>(nblocks));
+  const SphereView view{spheres_.x, spheres_.radius};
   size_t active = 0;
-#pragma omp parallel for schedule(static) num_threads(nt) reduction(+ : active)
-  for (int64_t p = 0; p < np; ++p) {
-    const SpherePair sp = im.pairs[static_cast<size_t>(p)];
-    const auto i = static_cast<size_t>(sp.i), j = static_cast<size_t>(sp.j);
-    const Vec3 d = spheres_.x[i] - spheres_.x[j];
-    const double ri = spheres_.radius[i], rj = spheres_.radius[j];
-    const double dist2 = d.squaredNorm();
-    // Most listed pairs are apart: decide that from the positions alone.
-    bool touching = dist2 < (ri + rj) * (ri + rj) && dist2 != 0.0;
-    const auto bi = static_cast<size_t>(spheres_.body[i]), bj = static_cast<size_t>(spheres_.body[j]);
-    double inv_m = 0.0;
-    if (touching) {
-      inv_m = bodies_.inv_mass[bi] + bodies_.inv_mass[bj];
-      touching = inv_m != 0.0;  // two fixed bodies exchange no force
-    }
-    kernels::ContactHistory& hist = im.pair_history[static_cast<size_t>(p)];
-    uint8_t& was = im.pair_active[static_cast<size_t>(p)];
-    if (!touching) {
-      if (was) {
-        was = 0;
-        hist = {};
-      }
-      continue;
-    }
-    was = 1;
-    ContactSlot& slot = im.pair_slots[static_cast<size_t>(p)];
-    const double dist = std::sqrt(dist2);
-    kernels::ContactInput c;
-    c.n = d / dist;
-    c.overlap = ri + rj - dist;
-    const Vec3 cp = spheres_.x[i] - (ri - 0.5 * c.overlap) * c.n;  // contact point
-    const Vec3 ai = cp - bodies_.x[bi], aj = cp - bodies_.x[bj];
-    c.v_rel = (bodies_.v[bi] + bodies_.omega[bi].cross(ai)) - (bodies_.v[bj] + bodies_.omega[bj].cross(aj));
-    c.R_star = ri * rj / (ri + rj);
-    c.m_star = 1.0 / inv_m;
-    c.lever_i = ai.norm();
-    c.lever_j = aj.norm();
-    c.omega_i = bodies_.omega[bi];
-    c.omega_j = bodies_.omega[bj];
-    c.R_roll = c.R_star;
-    // Effective rolling inertia about the contact (Ai et al. 2011, eq. 15 form
-    // with the clump's mean principal moment); a fixed body adds nothing.
-    double inv_I = 0.0;
-    if (bodies_.inv_mass[bi] > 0.0) inv_I += 1.0 / (bodies_.inertia[bi].mean() + bodies_.mass[bi] * c.lever_i * c.lever_i);
-    if (bodies_.inv_mass[bj] > 0.0) inv_I += 1.0 / (bodies_.inertia[bj].mean() + bodies_.mass[bj] * c.lever_j * c.lever_j);
-    c.I_roll = 1.0 / inv_I;
-    c.j_is_wall = false;
-    c.dt = dt;
-    const PairConstants& pc = materials_.pairUnchecked(spheres_.material[i], spheres_.material[j]);
-    const kernels::ContactResult r = kernels::evaluate(pc, c, hist);
-    ++active;
-    slot.active = true;
-    slot.overlap = c.overlap;
-    slot.normal_force = r.normal_force;
-    slot.force = r.normal_force + r.tangential_force;
-    slot.torque_i = (cp - spheres_.x[i]).cross(slot.force) + r.roll_torque_i;
-    slot.torque_j = (cp - spheres_.x[j]).cross(-slot.force) + r.roll_torque_j;
-  }
-
-  // --- 3. sphere-wall contacts ----------------------------------------------
-  std::swap(im.wall_contacts, im.wall_contacts_prev);
-  std::swap(im.wall_history, im.wall_history_prev);
-  im.wall_contacts.clear();
-  if (!walls_.empty()) {
-    const int32_t nblocks = (ns + kWallBlock - 1) / kWallBlock;
-    std::vector<std::vector<WallContact>> block_out(static_cast<size_t>(nblocks));
-    const SphereView view{spheres_.x, spheres_.radius};
-#pragma omp parallel for schedule(dynamic, 1) num_threads(nt)
-    for (int32_t b = 0; b < nblocks; ++b) {
-      auto& out = block_out[static_cast<size_t>(b)];
-      const int32_t s0 = b * kWallBlock, s1 = std::min(ns, s0 + kWallBlock);
-      for (size_t w = 0; w < walls_.size(); ++w) {
-        const size_t first = out.size();
-        if (im.wall_cached[w]) {
-          const auto& cand = im.wall_candidates[static_cast<size_t>(b)][w];
-          if (!cand.empty()) walls_[w]->contactsFor(view, cand, out);
-        } else {
-          walls_[w]->contacts(view, s0, s1, out);
-        }
-        for (size_t k = first; k < out.size(); ++k) out[k].wall = static_cast<int32_t>(w);
-      }
-      std::sort(out.begin(), out.end(), [](const WallContact& a, const WallContact& c) { return keyOf(a) < keyOf(c); });
-    }
-    for (auto& bo : block_out) im.wall_contacts.insert(im.wall_contacts.end(), bo.begin(), bo.end());
-  }
-  const size_t nw = im.wall_contacts.size();
-  im.wall_history.assign(nw, kernels::ContactHistory{});
+#pragma omp parallel num_threads(nt) reduction(+ : active)
   {
+#pragma omp for schedule(static) nowait
+    for (int64_t p = 0; p < np; ++p) {
+      const SpherePair sp = im.pairs[static_cast<size_t>(p)];
+      const auto i = static_cast<size_t>(sp.i), j = static_cast<size_t>(sp.j);
+      const Vec3 d = spheres_.x[i] - spheres_.x[j];
+      const double ri = spheres_.radius[i], rj = spheres_.radius[j];
+      const double dist2 = d.squaredNorm();
+      // Most listed pairs are apart: decide that from the positions alone.
+      bool touching = dist2 < (ri + rj) * (ri + rj) && dist2 != 0.0;
+      const auto bi = static_cast<size_t>(spheres_.body[i]), bj = static_cast<size_t>(spheres_.body[j]);
+      double inv_m = 0.0;
+      if (touching) {
+        inv_m = bodies_.inv_mass[bi] + bodies_.inv_mass[bj];
+        touching = inv_m != 0.0;  // two fixed bodies exchange no force
+      }
+      kernels::ContactHistory& hist = im.pair_history[static_cast<size_t>(p)];
+      uint8_t& was = im.pair_active[static_cast<size_t>(p)];
+      if (!touching) {
+        if (was) {
+          was = 0;
+          hist = {};
+        }
+        continue;
+      }
+      was = 1;
+      ContactSlot& slot = im.pair_slots[static_cast<size_t>(p)];
+      const double dist = std::sqrt(dist2);
+      kernels::ContactInput c;
+      c.n = d / dist;
+      c.overlap = ri + rj - dist;
+      const Vec3 cp = spheres_.x[i] - (ri - 0.5 * c.overlap) * c.n;  // contact point
+      const Vec3 ai = cp - bodies_.x[bi], aj = cp - bodies_.x[bj];
+      c.v_rel = (bodies_.v[bi] + bodies_.omega[bi].cross(ai)) - (bodies_.v[bj] + bodies_.omega[bj].cross(aj));
+      c.R_star = ri * rj / (ri + rj);
+      c.m_star = 1.0 / inv_m;
+      c.lever_i = ai.norm();
+      c.lever_j = aj.norm();
+      c.omega_i = bodies_.omega[bi];
+      c.omega_j = bodies_.omega[bj];
+      c.R_roll = c.R_star;
+      // Effective rolling inertia about the contact (Ai et al. 2011, eq. 15 form
+      // with the clump's mean principal moment); a fixed body adds nothing.
+      double inv_I = 0.0;
+      if (bodies_.inv_mass[bi] > 0.0) inv_I += 1.0 / (bodies_.inertia[bi].mean() + bodies_.mass[bi] * c.lever_i * c.lever_i);
+      if (bodies_.inv_mass[bj] > 0.0) inv_I += 1.0 / (bodies_.inertia[bj].mean() + bodies_.mass[bj] * c.lever_j * c.lever_j);
+      c.I_roll = 1.0 / inv_I;
+      c.j_is_wall = false;
+      c.dt = dt;
+      const PairConstants& pc = materials_.pairUnchecked(spheres_.material[i], spheres_.material[j]);
+      const kernels::ContactResult r = kernels::evaluate(pc, c, hist);
+      ++active;
+      slot.active = true;
+      slot.overlap = c.overlap;
+      slot.normal_force = r.normal_force;
+      slot.force = r.normal_force + r.tangential_force;
+      slot.torque_i = (cp - spheres_.x[i]).cross(slot.force) + r.roll_torque_i;
+      slot.torque_j = (cp - spheres_.x[j]).cross(-slot.force) + r.roll_torque_j;
+    }
+#pragma omp for schedule(dynamic, 1) nowait
+    for (int32_t b = 0; b < static_cast<int32_t>(im.wall_blocks.size()); ++b) {
+      active += wallBlockContacts(b, view);
+    }
+  }
+  im.active_contacts = active;
+}
+
+size_t Simulation::wallBlockContacts(int32_t b, const SphereView& view) {
+  Impl& im = *impl_;
+  const auto ns = static_cast<int32_t>(spheres_.size());
+  Impl::WallBlock& blk = im.wall_blocks[static_cast<size_t>(b)];
+  auto& out = blk.contacts;
+  out.clear();
+  const int32_t s0 = b * kWallBlock, s1 = std::min(ns, s0 + kWallBlock);
+  for (size_t w = 0; w < walls_.size(); ++w) {
+    const size_t first = out.size();
+    if (im.wall_cached[w]) {
+      const auto& cand = im.wall_candidates[static_cast<size_t>(b)][w];
+      if (!cand.empty()) walls_[w]->contactsFor(view, cand, out);
+    } else {
+      walls_[w]->contacts(view, s0, s1, out);
+    }
+    for (size_t k = first; k < out.size(); ++k) out[k].wall = static_cast<int32_t>(w);
+  }
+  std::sort(out.begin(), out.end(), [](const WallContact& a, const WallContact& c) { return keyOf(a) < keyOf(c); });
+
+  // History carried over from the same block of the last step (same spheres).
+  const size_t nw = out.size();
+  blk.history.assign(nw, kernels::ContactHistory{});
+  if (static_cast<size_t>(b) < im.wall_blocks_prev.size()) {
+    const Impl::WallBlock& prev = im.wall_blocks_prev[static_cast<size_t>(b)];
     size_t k = 0;
     for (size_t c = 0; c < nw; ++c) {
-      const WallKey key = keyOf(im.wall_contacts[c]);
-      while (k < im.wall_contacts_prev.size() && keyOf(im.wall_contacts_prev[k]) < key) ++k;
-      if (k < im.wall_contacts_prev.size() && keyOf(im.wall_contacts_prev[k]) == key) im.wall_history[c] = im.wall_history_prev[k];
+      const WallKey key = keyOf(out[c]);
+      while (k < prev.contacts.size() && keyOf(prev.contacts[k]) < key) ++k;
+      if (k < prev.contacts.size() && keyOf(prev.contacts[k]) == key) blk.history[c] = prev.history[k];
     }
   }
-  im.wall_slots.assign(nw, ContactSlot{});
-#pragma omp parallel for schedule(static) num_threads(nt) reduction(+ : active)
-  for (int64_t k = 0; k < static_cast<int64_t>(nw); ++k) {
-    const WallContact& wc = im.wall_contacts[static_cast<size_t>(k)];
+  blk.slots.assign(nw, ContactSlot{});
+
+  const double dt = dt_;
+  size_t active = 0;
+  for (size_t k = 0; k < nw; ++k) {
+    const WallContact& wc = out[k];
     const auto i = static_cast<size_t>(wc.sphere);
     const auto bi = static_cast<size_t>(spheres_.body[i]);
-    ContactSlot& slot = im.wall_slots[static_cast<size_t>(k)];
+    ContactSlot& slot = blk.slots[k];
     if (bodies_.inv_mass[bi] == 0.0) continue;
     const double ri = spheres_.radius[i];
     kernels::ContactInput c;
@@ -557,7 +551,7 @@ void Simulation::computeForces() {
     c.dt = dt;
     const PairConstants& pc =
         materials_.pairUnchecked(spheres_.material[i], walls_[static_cast<size_t>(wc.wall)]->material());
-    const kernels::ContactResult r = kernels::evaluate(pc, c, im.wall_history[static_cast<size_t>(k)]);
+    const kernels::ContactResult r = kernels::evaluate(pc, c, blk.history[k]);
     ++active;
     slot.active = true;
     slot.overlap = c.overlap;
@@ -565,88 +559,110 @@ void Simulation::computeForces() {
     slot.force = r.normal_force + r.tangential_force;
     slot.torque_i = (cp - spheres_.x[i]).cross(slot.force) + r.roll_torque_i;
   }
-
-  im.active_contacts = active;
-
-  // --- 4. per-sphere reduction in CSR (pair) order, then walls --------------
-#pragma omp parallel for schedule(static) num_threads(nt)
-  for (int32_t s = 0; s < ns; ++s) {
-    Vec3 f = Vec3::Zero(), t = Vec3::Zero();
-    for (int32_t e = im.csr_start[static_cast<size_t>(s)]; e < im.csr_start[static_cast<size_t>(s) + 1]; ++e) {
-      const int32_t code = im.csr_entries[static_cast<size_t>(e)];
-      if (!im.pair_active[static_cast<size_t>(code >> 1)]) continue;
-      const ContactSlot& slot = im.pair_slots[static_cast<size_t>(code >> 1)];
-      if ((code & 1) == 0) {
-        f += slot.force;
-        t += slot.torque_i;
-      } else {
-        f -= slot.force;
-        t += slot.torque_j;
-      }
-    }
-    spheres_.force[static_cast<size_t>(s)] = f;
-    spheres_.torque[static_cast<size_t>(s)] = t;
-  }
-  for (size_t k = 0; k < nw; ++k) {
-    const auto s = static_cast<size_t>(im.wall_contacts[k].sphere);
-    spheres_.force[s] += im.wall_slots[k].force;
-    spheres_.torque[s] += im.wall_slots[k].torque_i;
-  }
-
-  // --- 5. per-body reduction -------------------------------------------------
-  const auto nb = static_cast<int64_t>(bodies_.size());
-#pragma omp parallel for schedule(static) num_threads(nt)
-  for (int64_t b = 0; b < nb; ++b) {
-    const auto bb = static_cast<size_t>(b);
-    Vec3 f = Vec3::Zero(), t = Vec3::Zero();
-    const int32_t s0 = bodies_.first_sphere[bb], s1 = s0 + bodies_.sphere_count[bb];
-    for (int32_t s = s0; s < s1; ++s) {
-      const auto ss = static_cast<size_t>(s);
-      f += spheres_.force[ss];
-      t += (spheres_.x[ss] - bodies_.x[bb]).cross(spheres_.force[ss]) + spheres_.torque[ss];
-    }
-    bodies_.force[bb] = f;
-    bodies_.torque[bb] = t;
-  }
+  return active;
 }
 
-void Simulation::integrate() {
-  // Symplectic Euler for translation (v then x). Rotation: angular momentum
-  // L (world) is advanced exactly by the torque; the orientation is advanced
+void Simulation::advanceBodies() {
+  // One pass per body: contact forces reduced per sphere (pairs in CSR order,
+  // then its wall contacts in key order) and per body (+ gravity in the
+  // update), the body advanced, its spheres placed. Each body only reads the
+  // contact results of the step and writes its own state, so the order of the
+  // sums, and with it the state, does not depend on the thread count.
+  //
+  // Translation: symplectic Euler (v then x). Rotation: angular momentum L
+  // (world) is advanced exactly by the torque; the orientation is advanced
   // with the angular velocity at the half-step orientation (explicit midpoint
   // on SO(3)), which keeps torque-free motion of asymmetric bodies accurate.
+  Impl& im = *impl_;
   const double dt = dt_;
   const Vec3 g = config_.gravity;
+  const bool track = im.x_at_build.size() == spheres_.size();
   const auto nb = static_cast<int64_t>(bodies_.size());
-#pragma omp parallel for schedule(static) num_threads(impl_->threads)
+  double m2 = 0.0;  // largest squared sphere displacement since the last list build [m^2]
+#pragma omp parallel for schedule(static) num_threads(im.threads) reduction(max : m2)
   for (int64_t b = 0; b < nb; ++b) {
     const auto i = static_cast<size_t>(b);
-    if (bodies_.fixed[i]) continue;
-    bodies_.v[i] += (bodies_.force[i] * bodies_.inv_mass[i] + g) * dt;
-    bodies_.x[i] += bodies_.v[i] * dt;
-    bodies_.L[i] += bodies_.torque[i] * dt;
-    const Vec3& I = bodies_.inertia[i];
-    const Vec3& L = bodies_.L[i];
-    Quat& q = bodies_.q[i];
-    Mat3& R = impl_->R[i];
-    const bool isotropic = (I.maxCoeff() - I.minCoeff()) <= 1e-12 * I.maxCoeff();
-    if (isotropic) {
-      const Vec3 w = L / I[0];
-      q = rotationFromVector(w * dt) * q;
-      renormalize(q);
-      R = q.toRotationMatrix();
-      bodies_.omega[i] = w;
-    } else {
-      const Vec3 w0 = angularVelocity(R, I, L);
-      Quat q_half = rotationFromVector(w0 * (0.5 * dt)) * q;
-      renormalize(q_half);
-      const Vec3 w_half = angularVelocity(q_half.toRotationMatrix(), I, L);
-      q = rotationFromVector(w_half * dt) * q;
-      renormalize(q);
-      R = q.toRotationMatrix();
-      bodies_.omega[i] = angularVelocity(R, I, L);
+    const int32_t s0 = bodies_.first_sphere[i], s1 = s0 + bodies_.sphere_count[i];
+
+    // Forces and torques: per sphere, then about the body's centre of mass.
+    Vec3 fb = Vec3::Zero(), tb = Vec3::Zero();
+    size_t blk = im.wall_blocks.size();  // block of the wall-contact cursor
+    size_t k = 0;
+    for (int32_t s = s0; s < s1; ++s) {
+      const auto ss = static_cast<size_t>(s);
+      Vec3 f = Vec3::Zero(), t = Vec3::Zero();
+      for (int32_t e = im.csr_start[ss]; e < im.csr_start[ss + 1]; ++e) {
+        const int32_t code = im.csr_entries[static_cast<size_t>(e)];
+        if (!im.pair_active[static_cast<size_t>(code >> 1)]) continue;
+        const ContactSlot& slot = im.pair_slots[static_cast<size_t>(code >> 1)];
+        if ((code & 1) == 0) {
+          f += slot.force;
+          t += slot.torque_i;
+        } else {
+          f -= slot.force;
+          t += slot.torque_j;
+        }
+      }
+      if (!im.wall_blocks.empty()) {
+        const auto sb = static_cast<size_t>(s / kWallBlock);
+        const auto& wc = im.wall_blocks[sb].contacts;
+        if (sb != blk) {  // first sphere of the body in this block: find its first contact
+          blk = sb;
+          k = static_cast<size_t>(std::lower_bound(wc.begin(), wc.end(), s,
+                                                   [](const WallContact& c, int32_t v) { return c.sphere < v; }) -
+                                  wc.begin());
+        }
+        const auto& slots = im.wall_blocks[sb].slots;
+        for (; k < wc.size() && wc[k].sphere == s; ++k) {
+          f += slots[k].force;
+          t += slots[k].torque_i;
+        }
+      }
+      spheres_.force[ss] = f;
+      spheres_.torque[ss] = t;
+      fb += f;
+      tb += (spheres_.x[ss] - bodies_.x[i]).cross(f) + t;
+    }
+    bodies_.force[i] = fb;
+    bodies_.torque[i] = tb;
+
+    // Integration.
+    Mat3& R = im.R[i];
+    if (!bodies_.fixed[i]) {
+      bodies_.v[i] += (fb * bodies_.inv_mass[i] + g) * dt;
+      bodies_.x[i] += bodies_.v[i] * dt;
+      bodies_.L[i] += tb * dt;
+      const Vec3& I = bodies_.inertia[i];
+      const Vec3& L = bodies_.L[i];
+      Quat& q = bodies_.q[i];
+      const bool isotropic = (I.maxCoeff() - I.minCoeff()) <= 1e-12 * I.maxCoeff();
+      if (isotropic) {
+        const Vec3 w = L / I[0];
+        q = rotationFromVector(w * dt) * q;
+        renormalize(q);
+        R = q.toRotationMatrix();
+        bodies_.omega[i] = w;
+      } else {
+        const Vec3 w0 = angularVelocity(R, I, L);
+        Quat q_half = rotationFromVector(w0 * (0.5 * dt)) * q;
+        renormalize(q_half);
+        const Vec3 w_half = angularVelocity(q_half.toRotationMatrix(), I, L);
+        q = rotationFromVector(w_half * dt) * q;
+        renormalize(q);
+        R = q.toRotationMatrix();
+        bodies_.omega[i] = angularVelocity(R, I, L);
+      }
+    }
+
+    // Sphere world positions, and how far they moved since the last list build.
+    const Vec3& xb = bodies_.x[i];
+    for (int32_t s = s0; s < s1; ++s) {
+      const auto ss = static_cast<size_t>(s);
+      spheres_.x[ss] = xb + R * spheres_.offset[ss];
+      if (track) m2 = std::max(m2, (spheres_.x[ss] - im.x_at_build[ss]).squaredNorm());
     }
   }
+  im.max_disp2 = track ? m2 : std::numeric_limits<double>::infinity();
 }
 
 double Simulation::approachSpeedBound(double horizon) const {
@@ -688,16 +704,17 @@ double Simulation::overlapEquivalentSpeed() const {
     if (bodies_.fixed[bi] && bodies_.fixed[bj]) continue;
     keep(E, ri * rj / (ri + rj), reduced(bi, bj), im.pair_slots[p].overlap);
   }
-  for (size_t k = 0; k < im.wall_contacts.size(); ++k) {
-    const ContactSlot& s = im.wall_slots[k];
-    if (!s.active) continue;
-    const auto i = static_cast<size_t>(im.wall_contacts[k].sphere);
-    const auto b = static_cast<size_t>(spheres_.body[i]);
-    if (bodies_.fixed[b]) continue;
-    const int wm = walls_[static_cast<size_t>(im.wall_contacts[k].wall)]->material();
-    const double E = materials_.pairUnchecked(spheres_.material[i], wm).E_star;
-    keep(E, spheres_.radius[i], bodies_.mass[b], s.overlap);
-  }
+  for (const auto& blk : im.wall_blocks)
+    for (size_t k = 0; k < blk.contacts.size(); ++k) {
+      const ContactSlot& s = blk.slots[k];
+      if (!s.active) continue;
+      const auto i = static_cast<size_t>(blk.contacts[k].sphere);
+      const auto b = static_cast<size_t>(spheres_.body[i]);
+      if (bodies_.fixed[b]) continue;
+      const int wm = walls_[static_cast<size_t>(blk.contacts[k].wall)]->material();
+      const double E = materials_.pairUnchecked(spheres_.material[i], wm).E_star;
+      keep(E, spheres_.radius[i], bodies_.mass[b], s.overlap);
+    }
   return std::isfinite(v2max) ? std::sqrt(v2max) : std::numeric_limits<double>::infinity();
 }
 
@@ -726,12 +743,13 @@ void Simulation::collectContacts(std::vector<ContactRecord>& out) const {
     out.push_back({spheres_.body[static_cast<size_t>(im.pairs[p].i)], spheres_.body[static_cast<size_t>(im.pairs[p].j)],
                    s.overlap, s.normal_force, s.force - s.normal_force});
   }
-  for (size_t k = 0; k < im.wall_contacts.size(); ++k) {
-    const ContactSlot& s = im.wall_slots[k];
-    if (!s.active) continue;
-    out.push_back({spheres_.body[static_cast<size_t>(im.wall_contacts[k].sphere)], -1 - im.wall_contacts[k].wall,
-                   s.overlap, s.normal_force, s.force - s.normal_force});
-  }
+  for (const auto& blk : im.wall_blocks)
+    for (size_t k = 0; k < blk.contacts.size(); ++k) {
+      const ContactSlot& s = blk.slots[k];
+      if (!s.active) continue;
+      out.push_back({spheres_.body[static_cast<size_t>(blk.contacts[k].sphere)], -1 - blk.contacts[k].wall,
+                     s.overlap, s.normal_force, s.force - s.normal_force});
+    }
 }
 
 size_t Simulation::activeContactCount() const { return impl_->active_contacts; }

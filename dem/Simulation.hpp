@@ -6,9 +6,10 @@
 //
 // One step (see docs/architecture.md):
 //   1. walls move to t            2. neighbour list rebuilt if a sphere moved > skin/2
-//   3. sphere-sphere pair forces  4. sphere-wall contacts and forces
+//   3. sphere-sphere pair forces  4. sphere-wall contacts and forces (3 and 4 in one parallel region)
+//   per body, in one parallel pass:
 //   5. per-sphere reduction       6. per-body reduction (+ gravity)
-//   7. integrate bodies           8. sphere world positions, t += dt
+//   7. integrate the body         8. its spheres' world positions; then t += dt
 // Forces are computed per contact and reduced in a fixed order, so the state
 // is bitwise identical for any number of OpenMP threads.
 #include "dem/ClumpTemplate.hpp"
@@ -153,9 +154,10 @@ class Simulation {
   long rebuilds_ = 0;
   bool validated_ = false;
 
-  void updateSpherePositions();
   void computeForces();
-  void integrate();
+  /// Wall contacts and forces of block b of spheres; returns the active count.
+  size_t wallBlockContacts(int32_t b, const SphereView& view);
+  void advanceBodies();
 };
 
 }  // namespace seeddem::dem
