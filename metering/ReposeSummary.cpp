@@ -56,14 +56,14 @@ std::vector<std::string> presentShapes(const ReposeRecord& r) {
   return out;
 }
 
-bool sameTest(const ReposeRecord& a, const ReposeRecord& b, bool ignore_lift_speed) {
+bool sameTest(const ReposeRecord& a, const ReposeRecord& b, bool ignore_lift_speed, bool ignore_scenario = false) {
   if (a.shape != b.shape || a.seeds != b.seeds || !same(a.stiffness_scale, b.stiffness_scale)) return false;
   if (!ignore_lift_speed && !same(a.lift_speed, b.lift_speed)) return false;
   if (!same(a.clump.row_spacing, b.clump.row_spacing) || a.clump.extra_rows != b.clump.extra_rows) return false;
   if (a.mix_ratio.size() != b.mix_ratio.size()) return false;
   for (size_t k = 0; k < a.mix_ratio.size(); ++k)
     if (!same(a.mix_ratio[k], b.mix_ratio[k])) return false;
-  if (a.scenario_digest != b.scenario_digest) return false;
+  if (!ignore_scenario && a.scenario_digest != b.scenario_digest) return false;
   if (a.rolling_friction.size() != b.rolling_friction.size()) return false;
   for (size_t k = 0; k < a.rolling_friction.size(); ++k) {
     const auto& [x, y, u] = a.rolling_friction[k];
@@ -392,6 +392,57 @@ std::vector<LiftSpeedHalving> liftSpeedHalvings(const std::vector<ReposeRecord>&
   return out;
 }
 
+std::vector<LiftPhaseComparison> liftPhaseComparisons(const std::vector<ReposeRecord>& records,
+                                                      const std::vector<ReposeGroup>& groups) {
+  const auto& lift_keys = liftPhaseKeys();
+  auto atRest = [](const ReposeRecord& r) { return r.angle_deg && r.settled; };
+  std::vector<LiftPhaseComparison> out;
+  for (size_t b = 0; b < groups.size(); ++b) {
+    const auto& br = records[groups[b].members.front()];
+    if (!br.default_scenario) continue;
+    for (size_t c = 0; c < groups.size(); ++c) {
+      const auto& cr = records[groups[c].members.front()];
+      // Only a change the record names, and only lift-phase keys: the fill is the default one.
+      if (c == b || cr.default_scenario || cr.scenario_changes.empty() || !sameTest(br, cr, false, true)) continue;
+      if (!std::all_of(cr.scenario_changes.begin(), cr.scenario_changes.end(), [&](const std::string& k) {
+            return std::find(lift_keys.begin(), lift_keys.end(), k) != lift_keys.end();
+          }))
+        continue;
+      LiftPhaseComparison cmp;
+      cmp.base = b;
+      cmp.changed = c;
+      cmp.keys = cr.scenario_changes;
+      double steps_b = 0.0, steps_c = 0.0, wall_b = 0.0, wall_c = 0.0;
+      std::vector<double> d;
+      for (size_t m : groups[c].members)
+        for (size_t k : groups[b].members) {
+          const auto &rb = records[k], &rc = records[m];
+          if (rb.seed != rc.seed || !atRest(rb) || !atRest(rc)) continue;
+          cmp.pairs.emplace_back(k, m);
+          d.push_back(*rc.angle_deg - *rb.angle_deg);
+          steps_b += static_cast<double>(rb.steps);
+          steps_c += static_cast<double>(rc.steps);
+          wall_b += rb.wall_time_s;
+          wall_c += rc.wall_time_s;
+        }
+      if (d.empty()) continue;
+      const double n = static_cast<double>(d.size());
+      cmp.mean_change_deg = std::accumulate(d.begin(), d.end(), 0.0) / n;
+      if (d.size() >= 2) {
+        double ss = 0.0;
+        for (double x : d) ss += (x - cmp.mean_change_deg) * (x - cmp.mean_change_deg);
+        cmp.change_sd_deg = std::sqrt(ss / (n - 1.0));
+      }
+      cmp.scatter_deg = groups[b].sd_deg;
+      if (cmp.scatter_deg) cmp.within_scatter = std::abs(cmp.mean_change_deg) < *cmp.scatter_deg;
+      cmp.step_ratio = steps_c > 0.0 ? steps_b / steps_c : 0.0;
+      cmp.wall_ratio = wall_b > 0.0 && wall_c > 0.0 ? wall_b / wall_c : 0.0;
+      out.push_back(std::move(cmp));
+    }
+  }
+  return out;
+}
+
 SvgChart liftSpeedChart(const std::vector<ReposeRecord>& records, const std::vector<ReposeGroup>& groups) {
   SvgChart chart;
   chart.title = "Angle of repose versus lift speed";
@@ -457,7 +508,8 @@ SvgChart liftSpeedChart(const std::vector<ReposeRecord>& records, const std::vec
 }
 
 std::string summaryMarkdown(const std::vector<ReposeRecord>& records, const std::vector<ReposeGroup>& groups,
-                            const std::vector<LiftSpeedHalving>& halvings) {
+                            const std::vector<LiftSpeedHalving>& halvings,
+                            const std::vector<LiftPhaseComparison>& comparisons) {
   auto opt = [](const std::optional<double>& v, const char* f) { return v ? fmt(f, *v) : std::string("—"); };
   std::string s =
       "| test | piles | random seeds | angle mean | sd between piles | se | mean side sd | height | base radius | at rest |\n"
@@ -495,11 +547,54 @@ std::string summaryMarkdown(const std::vector<ReposeRecord>& records, const std:
           opt(h.change_se_deg, "%.2f°"), " | ", verdict, " | ", pairs, " |\n");
     }
   }
+  if (!comparisons.empty()) {
+    s += "\nLift-phase settings on the same fills (changed − default run of the same random seed; criterion: "
+         "|mean change| < sd between the default piles):\n\n"
+         "| test | setting | pairs (seeds) | changes | mean change | sd between default piles | verdict | "
+         "steps default/changed | wall default/changed |\n"
+         "|---|---|---|---|---|---|---|---|---|\n";
+    // Pooled over the tests, per setting: is the mean paired change resolved from zero?
+    std::vector<std::pair<std::string, std::vector<double>>> pooled;
+    for (const auto& c : comparisons) {
+      std::string keys, seeds, changes;
+      for (const auto& k : c.keys) add(keys, keys.empty() ? "" : ", ", k);
+      std::vector<double>* pool = nullptr;
+      for (auto& [k, v] : pooled)
+        if (k == keys) pool = &v;
+      if (!pool) pool = &pooled.emplace_back(keys, std::vector<double>{}).second;
+      for (const auto& [b, m] : c.pairs) {
+        const double d = *records[m].angle_deg - *records[b].angle_deg;
+        pool->push_back(d);
+        add(seeds, seeds.empty() ? "" : ", ", std::to_string(records[b].seed));
+        add(changes, changes.empty() ? "" : ", ", fmt("%+.2f°", d));
+      }
+      std::string verdict = "no verdict (one default pile)";
+      if (c.within_scatter) verdict = *c.within_scatter ? "within the scatter" : "beyond the scatter";
+      add(s, "| ", groups[c.base].label, " | ", keys, " | ", std::to_string(c.pairs.size()), " (", seeds, ") | ",
+          changes, " | ", fmt("%+.2f°", c.mean_change_deg), " | ", opt(c.scatter_deg, "%.2f°"), " | ", verdict,
+          " | ", fmt("%.2f", c.step_ratio), " | ", c.wall_ratio > 0.0 ? fmt("%.2f", c.wall_ratio) : "—", " |\n");
+    }
+    for (const auto& [keys, d] : pooled) {
+      const double n = static_cast<double>(d.size());
+      const double mean = std::accumulate(d.begin(), d.end(), 0.0) / n;
+      add(s, "\nAll same-fill pairs of ", keys, ": ", std::to_string(d.size()), ", mean change ",
+          fmt("%+.2f°", mean));
+      if (d.size() >= 2) {
+        double ss = 0.0;
+        for (double x : d) ss += (x - mean) * (x - mean);
+        const double sd = std::sqrt(ss / (n - 1.0)), se = sd / std::sqrt(n);
+        add(s, ", sd ", fmt("%.2f°", sd), ", se ", fmt("%.2f°", se),
+            std::abs(mean) > 2.0 * se ? " (resolved from zero at 2 se)" : " (not resolved from zero at 2 se)");
+      }
+      s += ".\n";
+    }
+  }
   return s;
 }
 
 std::string summaryJson(const std::vector<ReposeRecord>& records, const std::vector<ReposeGroup>& groups,
-                        const std::vector<LiftSpeedHalving>& halvings) {
+                        const std::vector<LiftSpeedHalving>& halvings,
+                        const std::vector<LiftPhaseComparison>& comparisons) {
   auto opt = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
   nlohmann::json j;
   j["records"] = records.size();
@@ -554,6 +649,29 @@ std::string summaryJson(const std::vector<ReposeRecord>& records, const std::vec
                                         {"same_fill_within_scatter", h.paired_within_scatter
                                                                          ? nlohmann::json(*h.paired_within_scatter)
                                                                          : nlohmann::json(nullptr)}});
+  j["lift_phase_comparisons"] = nlohmann::json::array();
+  for (const auto& c : comparisons) {
+    nlohmann::json pairs = nlohmann::json::array();
+    for (const auto& [b, m] : c.pairs)
+      pairs.push_back({{"seed", records[b].seed},
+                       {"default_file", records[b].file},
+                       {"changed_file", records[m].file},
+                       {"default_deg", *records[b].angle_deg},
+                       {"changed_deg", *records[m].angle_deg},
+                       {"change_deg", *records[m].angle_deg - *records[b].angle_deg}});
+    j["lift_phase_comparisons"].push_back({{"default_group", c.base},
+                                           {"changed_group", c.changed},
+                                           {"keys", c.keys},
+                                           {"pairs", pairs},
+                                           {"mean_change_deg", c.mean_change_deg},
+                                           {"change_sd_deg", opt(c.change_sd_deg)},
+                                           {"default_sd_deg", opt(c.scatter_deg)},
+                                           {"within_scatter", c.within_scatter ? nlohmann::json(*c.within_scatter)
+                                                                               : nlohmann::json(nullptr)},
+                                           {"step_ratio", c.step_ratio},
+                                           {"wall_ratio", c.wall_ratio > 0.0 ? nlohmann::json(c.wall_ratio)
+                                                                             : nlohmann::json(nullptr)}});
+  }
   return j.dump(2) + "\n";
 }
 

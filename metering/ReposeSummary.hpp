@@ -5,7 +5,9 @@
 // and each group gets the mean angle, the scatter between its piles and its
 // standard error. Groups that differ only in the lift speed by a factor of
 // two are compared against the replicate scatter: the lift-speed criterion of
-// docs/validation.md as a command (`seeddem summarize repose`).
+// docs/validation.md as a command (`seeddem summarize repose`). Runs that
+// differ from the defaults only in a lift-phase setting are compared with the
+// default runs of the same fills.
 #include "dem/SeedShapes.hpp"
 #include "metering/SvgPlot.hpp"
 
@@ -14,6 +16,7 @@
 #include <optional>
 #include <string>
 #include <tuple>
+#include <utility>
 #include <vector>
 
 namespace seeddem::metering {
@@ -120,6 +123,35 @@ struct LiftSpeedHalving {
 std::vector<LiftSpeedHalving> liftSpeedHalvings(const std::vector<ReposeRecord>& records,
                                                 const std::vector<ReposeGroup>& groups);
 
+/// Scenario keys that act only after the fill (`--lift-step`): runs that
+/// differ from the defaults only in these start their lift from the same fill
+/// as a default run with the same random seed.
+inline const std::vector<std::string>& liftPhaseKeys() {
+  static const std::vector<std::string> keys{"lift_time_step"};
+  return keys;
+}
+
+/// Same-fill comparison of a lift-phase setting: a group of the default
+/// scenario and a group of the same test (shape, seeds, lift speed, ...) whose
+/// scenario differs from the defaults only in lift-phase keys, paired by
+/// random seed. Does the setting move the pile by less than the replicate
+/// scatter of the default runs?
+struct LiftPhaseComparison {
+  size_t base = 0, changed = 0;                   ///< group indices
+  std::vector<std::string> keys;                  ///< the scenario keys that differ
+  std::vector<std::pair<size_t, size_t>> pairs;   ///< records (base, changed), both at rest with an angle
+  double mean_change_deg = 0.0;                   ///< mean of angle(changed) - angle(base) over the pairs
+  std::optional<double> change_sd_deg;            ///< sd of the paired changes (two or more pairs)
+  std::optional<double> scatter_deg;              ///< sd between piles of the base group
+  std::optional<bool> within_scatter;             ///< |mean change| < scatter
+  double step_ratio = 0.0;                        ///< steps of the base runs / steps of the changed runs (pairs)
+  double wall_ratio = 0.0;                        ///< the same for wall time; 0 when not recorded
+};
+
+/// Every (default group, lift-phase group) of one test with at least one pair.
+std::vector<LiftPhaseComparison> liftPhaseComparisons(const std::vector<ReposeRecord>& records,
+                                                      const std::vector<ReposeGroup>& groups);
+
 /// Angle of repose versus lift speed (the lift-speed study as a figure): one
 /// colour per test run at two or more lift speeds (groups that differ only
 /// in the lift speed), each pile at rest as a small marker and the group
@@ -127,12 +159,14 @@ std::vector<LiftSpeedHalving> liftSpeedHalvings(const std::vector<ReposeRecord>&
 /// pile). No series when no test has two lift speeds.
 SvgChart liftSpeedChart(const std::vector<ReposeRecord>& records, const std::vector<ReposeGroup>& groups);
 
-/// Markdown tables (groups, then the halvings) for the terminal and docs.
+/// Markdown tables (groups, the halvings, the lift-phase comparisons) for the terminal and docs.
 std::string summaryMarkdown(const std::vector<ReposeRecord>& records, const std::vector<ReposeGroup>& groups,
-                            const std::vector<LiftSpeedHalving>& halvings);
+                            const std::vector<LiftSpeedHalving>& halvings,
+                            const std::vector<LiftPhaseComparison>& comparisons = {});
 
 /// The same as JSON.
 std::string summaryJson(const std::vector<ReposeRecord>& records, const std::vector<ReposeGroup>& groups,
-                        const std::vector<LiftSpeedHalving>& halvings);
+                        const std::vector<LiftSpeedHalving>& halvings,
+                        const std::vector<LiftPhaseComparison>& comparisons = {});
 
 }  // namespace seeddem::metering

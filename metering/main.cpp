@@ -389,7 +389,8 @@ int main(int argc, char** argv) {
       }
       const auto groups = metering::groupReposeRecords(records);
       const auto halvings = metering::liftSpeedHalvings(records, groups);
-      std::cout << metering::summaryMarkdown(records, groups, halvings);
+      const auto comparisons = metering::liftPhaseComparisons(records, groups);
+      std::cout << metering::summaryMarkdown(records, groups, halvings, comparisons);
       if (std::any_of(records.begin(), records.end(), [](const auto& r) { return r.rolling_from_params; }))
         std::cout << "\nRecords without a rolling-friction table take it from the parameter file"
                   << (sum_params.empty() ? " (the paper's)" : " " + sum_params) << " and their mu_r key.\n";
@@ -401,7 +402,7 @@ int main(int argc, char** argv) {
                   << (sum_params.empty() ? std::string("(the paper's)") : sum_params) << ".\n";
       if (!sum_json.empty()) {
         std::ofstream out(sum_json);
-        out << metering::summaryJson(records, groups, halvings);
+        out << metering::summaryJson(records, groups, halvings, comparisons);
         if (!out.flush()) throw dem::InputError(sum_json + ": cannot write this file");
         std::printf("wrote %s\n", sum_json.c_str());
       }

@@ -1,6 +1,7 @@
 // Tables of repose run records (`seeddem summarize repose`): grouping by
 // test, statistics against hand computations, the lift-speed halving
-// criterion both ways, and errors for files that are not records.
+// criterion both ways, lift-phase settings compared on the same fills, and
+// errors for files that are not records.
 #include "metering/ReposeSummary.hpp"
 #include "metering/ReposeTest.hpp"
 
@@ -303,6 +304,65 @@ TEST(ReposeSummary, RunsOfAnotherScenarioFormTheirOwnGroup) {
   bad["scenario_digest"] = 7;
   write(d / "bad.json", bad);
   EXPECT_THROW(metering::readReposeRecords({d / "bad.json"}), dem::InputError);
+  fs::remove_all(d);
+}
+
+TEST(ReposeSummary, LiftPhaseSettingsAreComparedOnTheSameFills) {
+  const auto d = tempDir("liftphase");
+  metering::ReposeConfig adaptive;
+  adaptive.adaptive_lift_step = true;
+  metering::ReposeConfig adaptive_slow_fill = adaptive;
+  adaptive_slow_fill.rate = 250.0;
+  auto rec = [&](std::uint64_t seed, double lift, double angle, const metering::ReposeConfig* cfg, long steps) {
+    auto r = record("horse-tooth", seed, lift, angle);
+    r["steps"] = steps;
+    r["wall_time_s"] = 0.001 * static_cast<double>(steps);
+    if (cfg) {
+      r["scenario_digest"] = metering::reposeScenarioDigest(*cfg);
+      r["scenario"] = nlohmann::json::parse(metering::reposeScenario(*cfg));
+    }
+    return r;
+  };
+  // Default runs at 0.005 m/s: 28, 29, 30 (sd 1). Adaptive: seeds 1 and 2
+  // (+0.5, -0.2: mean +0.15 < 1, within), seed 9 without a default partner.
+  write(d / "f1.json", rec(1, 0.005, 28.0, nullptr, 4000));
+  write(d / "f2.json", rec(2, 0.005, 29.0, nullptr, 4000));
+  write(d / "f3.json", rec(3, 0.005, 30.0, nullptr, 4000));
+  write(d / "a1.json", rec(1, 0.005, 28.5, &adaptive, 2000));
+  write(d / "a2.json", rec(2, 0.005, 28.8, &adaptive, 2000));
+  write(d / "a9.json", rec(9, 0.005, 35.0, &adaptive, 2000));
+  // Not comparable: another lift speed (no default group there), and a run
+  // whose fill differs too (rate): its seed does not mean the same fill.
+  write(d / "o1.json", rec(1, 0.01, 20.0, &adaptive, 1000));
+  write(d / "r1.json", rec(1, 0.005, 20.0, &adaptive_slow_fill, 2000));
+  auto x = analyse(d);
+  const auto c = metering::liftPhaseComparisons(x.recs, x.groups);
+  ASSERT_EQ(c.size(), 1u);
+  EXPECT_EQ(c[0].keys, std::vector<std::string>{"lift_time_step"});
+  ASSERT_EQ(c[0].pairs.size(), 2u);
+  EXPECT_NEAR(c[0].mean_change_deg, 0.15, 1e-12);
+  ASSERT_TRUE(c[0].change_sd_deg && c[0].scatter_deg && c[0].within_scatter);
+  EXPECT_NEAR(*c[0].change_sd_deg, std::sqrt(0.245), 1e-12);  // changes 0.5 and -0.2 about 0.15
+  EXPECT_NEAR(*c[0].scatter_deg, 1.0, 1e-12);
+  EXPECT_TRUE(*c[0].within_scatter);
+  EXPECT_NEAR(c[0].step_ratio, 2.0, 1e-12);
+  EXPECT_NEAR(c[0].wall_ratio, 2.0, 1e-12);
+  const std::string md = metering::summaryMarkdown(x.recs, x.groups, x.halvings, c);
+  EXPECT_NE(md.find("| 2 (1, 2) | +0.50°, -0.20° | +0.15° | 1.00° | within the scatter | 2.00 | 2.00 |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("All same-fill pairs of lift_time_step: 2, mean change +0.15°"), std::string::npos) << md;
+  const auto j = nlohmann::json::parse(metering::summaryJson(x.recs, x.groups, x.halvings, c));
+  ASSERT_EQ(j["lift_phase_comparisons"].size(), 1u);
+  EXPECT_NEAR(j["lift_phase_comparisons"][0]["pairs"][1]["change_deg"].get<double>(), -0.2, 1e-12);
+
+  // Seed 1 of the adaptive runs 3 degrees up: beyond the default scatter.
+  write(d / "a1.json", rec(1, 0.005, 31.0, &adaptive, 2000));
+  x = analyse(d);
+  const auto c2 = metering::liftPhaseComparisons(x.recs, x.groups);
+  ASSERT_EQ(c2.size(), 1u);
+  EXPECT_NEAR(c2[0].mean_change_deg, 1.4, 1e-12);
+  EXPECT_FALSE(*c2[0].within_scatter);
   fs::remove_all(d);
 }
 
