@@ -181,6 +181,13 @@ ReposeRecord readRecord(const fs::path& file, const fs::path& params, const Defa
   r.radius_mm = number("pile_radius_mm", 0.0);
   r.wall_time_s = number("wall_time_s", 0.0);
   r.steps = static_cast<long>(number("steps", 0.0));
+  if (j.contains("lift_start_s")) r.lift_start_s = number("lift_start_s", 0.0);
+  if (j.contains("lift_time_step")) {
+    const auto& l = j["lift_time_step"];
+    need("lift_time_step", l.is_object() && (!l.contains("steps") || l["steps"].is_number_integer()),
+         "an object with an integer \"steps\"");
+    if (l.contains("steps")) r.lift_steps = l["steps"].get<long>();
+  }
   if (j.contains("clump")) {
     const auto& c = j["clump"];
     need("clump",
@@ -413,17 +420,28 @@ std::vector<LiftPhaseComparison> liftPhaseComparisons(const std::vector<ReposeRe
       cmp.changed = c;
       cmp.keys = cr.scenario_changes;
       double steps_b = 0.0, steps_c = 0.0, wall_b = 0.0, wall_c = 0.0;
+      bool steps_known = true, wall_known = true;
       std::vector<double> d;
+      std::vector<uint8_t> used(records.size(), 0);  // a record in one pair at most (reruns of one seed)
       for (size_t m : groups[c].members)
         for (size_t k : groups[b].members) {
           const auto &rb = records[k], &rc = records[m];
-          if (rb.seed != rc.seed || !atRest(rb) || !atRest(rc)) continue;
+          if (used[k] || rb.seed != rc.seed || !atRest(rb) || !atRest(rc)) continue;
+          if (rb.lift_start_s && rc.lift_start_s && *rb.lift_start_s != *rc.lift_start_s) continue;  // another fill
+          used[k] = 1;
           cmp.pairs.emplace_back(k, m);
           d.push_back(*rc.angle_deg - *rb.angle_deg);
-          steps_b += static_cast<double>(rb.steps);
-          steps_c += static_cast<double>(rc.steps);
+          // The fill's steps, the same in both runs, off the base run's total.
+          if (rc.lift_steps && rc.steps >= *rc.lift_steps && rb.steps > rc.steps - *rc.lift_steps) {
+            steps_b += static_cast<double>(rb.steps - (rc.steps - *rc.lift_steps));
+            steps_c += static_cast<double>(*rc.lift_steps);
+          } else {
+            steps_known = false;
+          }
+          wall_known = wall_known && rb.wall_time_s > 0.0 && rc.wall_time_s > 0.0;
           wall_b += rb.wall_time_s;
           wall_c += rc.wall_time_s;
+          break;
         }
       if (d.empty()) continue;
       const double n = static_cast<double>(d.size());
@@ -435,8 +453,8 @@ std::vector<LiftPhaseComparison> liftPhaseComparisons(const std::vector<ReposeRe
       }
       cmp.scatter_deg = groups[b].sd_deg;
       if (cmp.scatter_deg) cmp.within_scatter = std::abs(cmp.mean_change_deg) < *cmp.scatter_deg;
-      cmp.step_ratio = steps_c > 0.0 ? steps_b / steps_c : 0.0;
-      cmp.wall_ratio = wall_b > 0.0 && wall_c > 0.0 ? wall_b / wall_c : 0.0;
+      if (steps_known && steps_c > 0.0) cmp.lift_step_ratio = steps_b / steps_c;
+      if (wall_known) cmp.wall_ratio = wall_b / wall_c;
       out.push_back(std::move(cmp));
     }
   }
@@ -551,34 +569,41 @@ std::string summaryMarkdown(const std::vector<ReposeRecord>& records, const std:
     s += "\nLift-phase settings on the same fills (changed − default run of the same random seed; criterion: "
          "|mean change| < sd between the default piles):\n\n"
          "| test | setting | pairs (seeds) | changes | mean change | sd between default piles | verdict | "
-         "steps default/changed | wall default/changed |\n"
+         "lift steps default/changed | wall time default/changed (whole runs) |\n"
          "|---|---|---|---|---|---|---|---|---|\n";
-    // Pooled over the tests, per setting: is the mean paired change resolved from zero?
-    std::vector<std::pair<std::string, std::vector<double>>> pooled;
+    // Pooled over the tests, per setting (the changed runs' scenario): is the
+    // mean paired change resolved from zero?
+    struct Pool {
+      std::string digest, keys;
+      std::vector<double> d;
+    };
+    std::vector<Pool> pooled;
     for (const auto& c : comparisons) {
       std::string keys, seeds, changes;
       for (const auto& k : c.keys) add(keys, keys.empty() ? "" : ", ", k);
+      const std::string& digest = records[groups[c.changed].members.front()].scenario_digest;
       std::vector<double>* pool = nullptr;
-      for (auto& [k, v] : pooled)
-        if (k == keys) pool = &v;
-      if (!pool) pool = &pooled.emplace_back(keys, std::vector<double>{}).second;
+      for (auto& p : pooled)
+        if (p.digest == digest) pool = &p.d;
+      if (!pool) pool = &pooled.emplace_back(Pool{digest, keys, {}}).d;
       for (const auto& [b, m] : c.pairs) {
         const double d = *records[m].angle_deg - *records[b].angle_deg;
         pool->push_back(d);
         add(seeds, seeds.empty() ? "" : ", ", std::to_string(records[b].seed));
         add(changes, changes.empty() ? "" : ", ", fmt("%+.2f°", d));
       }
-      std::string verdict = "no verdict (one default pile)";
+      std::string verdict = "no verdict (fewer than two default piles at rest)";
       if (c.within_scatter) verdict = *c.within_scatter ? "within the scatter" : "beyond the scatter";
-      add(s, "| ", groups[c.base].label, " | ", keys, " | ", std::to_string(c.pairs.size()), " (", seeds, ") | ",
-          changes, " | ", fmt("%+.2f°", c.mean_change_deg), " | ", opt(c.scatter_deg, "%.2f°"), " | ", verdict,
-          " | ", fmt("%.2f", c.step_ratio), " | ", c.wall_ratio > 0.0 ? fmt("%.2f", c.wall_ratio) : "—", " |\n");
+      add(s, "| ", groups[c.base].label, " | ", keys, " (scenario ", digest.substr(0, 8), ") | ",
+          std::to_string(c.pairs.size()), " (", seeds, ") | ", changes, " | ", fmt("%+.2f°", c.mean_change_deg),
+          " | ", opt(c.scatter_deg, "%.2f°"), " | ", verdict, " | ", opt(c.lift_step_ratio, "%.2f"), " | ",
+          opt(c.wall_ratio, "%.2f"), " |\n");
     }
-    for (const auto& [keys, d] : pooled) {
+    for (const auto& [digest, keys, d] : pooled) {
       const double n = static_cast<double>(d.size());
       const double mean = std::accumulate(d.begin(), d.end(), 0.0) / n;
-      add(s, "\nAll same-fill pairs of ", keys, ": ", std::to_string(d.size()), ", mean change ",
-          fmt("%+.2f°", mean));
+      add(s, "\nAll same-fill pairs of ", keys, " (scenario ", digest.substr(0, 8), "): ", std::to_string(d.size()),
+          ", mean change ", fmt("%+.2f°", mean));
       if (d.size() >= 2) {
         double ss = 0.0;
         for (double x : d) ss += (x - mean) * (x - mean);
@@ -668,9 +693,10 @@ std::string summaryJson(const std::vector<ReposeRecord>& records, const std::vec
                                            {"default_sd_deg", opt(c.scatter_deg)},
                                            {"within_scatter", c.within_scatter ? nlohmann::json(*c.within_scatter)
                                                                                : nlohmann::json(nullptr)},
-                                           {"step_ratio", c.step_ratio},
-                                           {"wall_ratio", c.wall_ratio > 0.0 ? nlohmann::json(c.wall_ratio)
-                                                                             : nlohmann::json(nullptr)}});
+                                           {"changed_scenario_digest",
+                                            records[groups[c.changed].members.front()].scenario_digest},
+                                           {"lift_step_ratio", opt(c.lift_step_ratio)},
+                                           {"wall_ratio", opt(c.wall_ratio)}});
   }
   return j.dump(2) + "\n";
 }

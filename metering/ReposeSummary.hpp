@@ -42,6 +42,10 @@ struct ReposeRecord {
   double height_mm = 0.0, radius_mm = 0.0;
   bool settled = false;
   long steps = 0;
+  /// Steps from the lift on (`lift_time_step.steps`, adaptive runs only).
+  std::optional<long> lift_steps;
+  /// When the lift started [s] (`lift_start_s`): equal in runs of one fill.
+  std::optional<double> lift_start_s;
   double wall_time_s = 0.0;
   std::string code_version;         ///< "not recorded" for records before the key
   /// The rest of the test (reposeScenarioDigest: parameter file, tube, fill,
@@ -139,13 +143,21 @@ inline const std::vector<std::string>& liftPhaseKeys() {
 struct LiftPhaseComparison {
   size_t base = 0, changed = 0;                   ///< group indices
   std::vector<std::string> keys;                  ///< the scenario keys that differ
-  std::vector<std::pair<size_t, size_t>> pairs;   ///< records (base, changed), both at rest with an angle
+  /// Records (base, changed) of one random seed, both at rest with an angle,
+  /// whose lift started at the same time where both record it (one fill);
+  /// each record in at most one pair.
+  std::vector<std::pair<size_t, size_t>> pairs;
   double mean_change_deg = 0.0;                   ///< mean of angle(changed) - angle(base) over the pairs
   std::optional<double> change_sd_deg;            ///< sd of the paired changes (two or more pairs)
-  std::optional<double> scatter_deg;              ///< sd between piles of the base group
+  std::optional<double> scatter_deg;              ///< sd between piles of the base group (two or more at rest)
   std::optional<bool> within_scatter;             ///< |mean change| < scatter
-  double step_ratio = 0.0;                        ///< steps of the base runs / steps of the changed runs (pairs)
-  double wall_ratio = 0.0;                        ///< the same for wall time; 0 when not recorded
+  /// Steps from the lift on, base runs / changed runs, over the pairs; empty
+  /// unless every changed run records its lift steps (the fill, the same in
+  /// both runs of a pair, is then taken off the base run's total).
+  std::optional<double> lift_step_ratio;
+  /// Whole-run wall time, base / changed, over the pairs; empty unless every
+  /// run of the pairs records one.
+  std::optional<double> wall_ratio;
 };
 
 /// Every (default group, lift-phase group) of one test with at least one pair.

@@ -1,10 +1,12 @@
 // Fast paths against slow references: cell grid vs brute force, and the
-// state after a settling pile identical for 1, 2 and 4 threads.
+// state after a settling pile (and after clumps landing on a turning floor)
+// identical for 1, 2 and 4 threads.
 #include "TestUtil.hpp"
 #include "dem/NeighborList.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 using namespace seeddem;
@@ -102,6 +104,83 @@ TEST(Determinism, OneTwoAndFourThreadsGiveBitwiseIdenticalStates) {
     EXPECT_LT(sim.potentialEnergy(), pe0);
     EXPECT_GT(sim.activeContactCount(), sim.bodies().size() / 2);
     EXPECT_GT(sim.neighborRebuilds(), 1);
+    hashes.push_back(sim.stateHash());
+  }
+  EXPECT_EQ(hashes[0], hashes[1]);
+  EXPECT_EQ(hashes[0], hashes[2]);
+}
+
+namespace {
+
+/// Seven-sphere clumps in several blocks of wall queries (1 024 spheres per
+/// block, so bodies straddle block boundaries), falling onto a floor that
+/// turns about the vertical (a rotating infinite plane has no finite
+/// displacement bound: it is asked about every sphere every step, without
+/// candidate lists) inside four static walls (candidate lists).
+dem::Simulation clumpsOnTurningFloor(int threads) {
+  dem::MaterialTable mt;
+  mt.addMaterial({"seed", 1197.0, 1.37e8, 0.4});
+  mt.addMaterial({"plexiglass", 2700.0, 2.5e10, 0.4});
+  mt.setPair("seed", "seed", test::pairParams(0.37, 0.2, 0.0042, dem::RollingModel::Standard));
+  mt.setPair("seed", "plexiglass", test::pairParams(0.709, 0.459, 0.0931, dem::RollingModel::Epsd));
+  dem::SimulationConfig cfg;
+  cfg.threads = threads;
+  dem::Simulation sim(std::move(mt), cfg);
+  std::vector<dem::SphereSpec> parts;
+  for (int k = 0; k < 7; ++k) parts.push_back({Vec3(-3.0e-3 + 1.0e-3 * k, 0.3e-3 * (k % 2), 0), 1.0e-3 + 0.1e-3 * (k % 3)});
+  const int t = sim.addTemplate(dem::ClumpTemplate::fromSpheres("rod7", parts));
+  std::mt19937_64 gen(11);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  for (int iz = 0; iz < 6; ++iz)
+    for (int iy = 0; iy < 7; ++iy)
+      for (int ix = 0; ix < 7; ++ix) {
+        dem::BodyInit b;
+        b.template_id = t;
+        b.material = 0;
+        b.position = Vec3(-0.018 + 0.006 * ix, -0.018 + 0.006 * iy, 0.004 + 0.0045 * iz);
+        b.velocity = Vec3(0.2 * (U(gen) - 0.5), 0.2 * (U(gen) - 0.5), -0.6 - 0.6 * U(gen));
+        b.angular_velocity = Vec3(U(gen) - 0.5, U(gen) - 0.5, U(gen) - 0.5) * 20.0;
+        b.orientation = dem::Quat(Eigen::AngleAxisd(6.0 * U(gen), Vec3(U(gen), U(gen), U(gen)).normalized()));
+        sim.addBody(b);
+      }
+  dem::Motion turn;
+  turn.angular_speed = 3.0;  // [rad/s] about the z axis through the origin
+  sim.addWall(std::make_unique<dem::PlaneWall>(Vec3::Zero(), Vec3::UnitZ(), 1, turn));
+  const double h = 0.024;
+  sim.addWall(std::make_unique<dem::PlaneWall>(Vec3(-h, 0, 0), Vec3::UnitX(), 1));
+  sim.addWall(std::make_unique<dem::PlaneWall>(Vec3(h, 0, 0), -Vec3::UnitX(), 1));
+  sim.addWall(std::make_unique<dem::PlaneWall>(Vec3(0, -h, 0), Vec3::UnitY(), 1));
+  sim.addWall(std::make_unique<dem::PlaneWall>(Vec3(0, h, 0), -Vec3::UnitY(), 1));
+  sim.setTimeStep(4e-6);
+  return sim;
+}
+
+}  // namespace
+
+TEST(Determinism, ClumpsAcrossWallBlocksOnATurningFloorAreThreadCountInvariant) {
+  std::vector<uint64_t> hashes;
+  for (int threads : {1, 2, 4}) {
+    auto sim = clumpsOnTurningFloor(threads);
+    ASSERT_GT(sim.spheres().size(), 2u * 1024u);  // three wall-query blocks
+    static_assert(1024 % 7 != 0);                 // so bodies straddle the block boundaries
+    // The clumps land on the turning floor and on each other. Contacts of
+    // bouncing clumps are brief: floor contacts are summed over the samples,
+    // clump pairs taken at the sample with the most.
+    size_t floor = 0, pairs = 0;
+    std::vector<dem::ContactRecord> c;
+    for (int k = 0; k < 20; ++k) {
+      sim.run(300);
+      sim.collectContacts(c);
+      size_t f = 0, p = 0;
+      for (const auto& r : c) {
+        if (r.body_b == -1) ++f;  // wall 0 is reported as body -1
+        if (r.body_b >= 0) ++p;
+      }
+      floor += f;
+      pairs = std::max(pairs, p);
+    }
+    EXPECT_GE(floor, 10u);
+    EXPECT_GT(pairs, 20u);
     hashes.push_back(sim.stateHash());
   }
   EXPECT_EQ(hashes[0], hashes[1]);

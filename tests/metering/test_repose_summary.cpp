@@ -313,13 +313,16 @@ TEST(ReposeSummary, LiftPhaseSettingsAreComparedOnTheSameFills) {
   adaptive.adaptive_lift_step = true;
   metering::ReposeConfig adaptive_slow_fill = adaptive;
   adaptive_slow_fill.rate = 250.0;
+  // Every run: a fill of 1 000 steps, lifting at 2.1 s; the adaptive runs record their lift steps.
   auto rec = [&](std::uint64_t seed, double lift, double angle, const metering::ReposeConfig* cfg, long steps) {
     auto r = record("horse-tooth", seed, lift, angle);
     r["steps"] = steps;
     r["wall_time_s"] = 0.001 * static_cast<double>(steps);
+    r["lift_start_s"] = 2.1;
     if (cfg) {
       r["scenario_digest"] = metering::reposeScenarioDigest(*cfg);
       r["scenario"] = nlohmann::json::parse(metering::reposeScenario(*cfg));
+      r["lift_time_step"] = {{"policy", "adaptive"}, {"steps", steps - 1000}};
     }
     return r;
   };
@@ -345,13 +348,17 @@ TEST(ReposeSummary, LiftPhaseSettingsAreComparedOnTheSameFills) {
   EXPECT_NEAR(*c[0].change_sd_deg, std::sqrt(0.245), 1e-12);  // changes 0.5 and -0.2 about 0.15
   EXPECT_NEAR(*c[0].scatter_deg, 1.0, 1e-12);
   EXPECT_TRUE(*c[0].within_scatter);
-  EXPECT_NEAR(c[0].step_ratio, 2.0, 1e-12);
-  EXPECT_NEAR(c[0].wall_ratio, 2.0, 1e-12);
+  // Lift steps: (4000 - 1000) / (2000 - 1000) = 3 per pair; wall time of the whole runs 4 / 2.
+  ASSERT_TRUE(c[0].lift_step_ratio && c[0].wall_ratio);
+  EXPECT_NEAR(*c[0].lift_step_ratio, 3.0, 1e-12);
+  EXPECT_NEAR(*c[0].wall_ratio, 2.0, 1e-12);
   const std::string md = metering::summaryMarkdown(x.recs, x.groups, x.halvings, c);
-  EXPECT_NE(md.find("| 2 (1, 2) | +0.50°, -0.20° | +0.15° | 1.00° | within the scatter | 2.00 | 2.00 |"),
+  EXPECT_NE(md.find("| 2 (1, 2) | +0.50°, -0.20° | +0.15° | 1.00° | within the scatter | 3.00 | 2.00 |"),
             std::string::npos)
       << md;
-  EXPECT_NE(md.find("All same-fill pairs of lift_time_step: 2, mean change +0.15°"), std::string::npos) << md;
+  EXPECT_NE(md.find("): 2, mean change +0.15°, sd 0.49°, se 0.35° (not resolved from zero at 2 se)"),
+            std::string::npos)
+      << md;
   const auto j = nlohmann::json::parse(metering::summaryJson(x.recs, x.groups, x.halvings, c));
   ASSERT_EQ(j["lift_phase_comparisons"].size(), 1u);
   EXPECT_NEAR(j["lift_phase_comparisons"][0]["pairs"][1]["change_deg"].get<double>(), -0.2, 1e-12);
@@ -363,6 +370,29 @@ TEST(ReposeSummary, LiftPhaseSettingsAreComparedOnTheSameFills) {
   ASSERT_EQ(c2.size(), 1u);
   EXPECT_NEAR(c2[0].mean_change_deg, 1.4, 1e-12);
   EXPECT_FALSE(*c2[0].within_scatter);
+
+  // A rerun of seed 2 (another thread count): the default run of seed 2 is
+  // in one pair only.
+  auto rerun = rec(2, 0.005, 28.8, &adaptive, 2000);
+  rerun["threads"] = 1;
+  write(d / "a2b.json", rerun);
+  x = analyse(d);
+  ASSERT_EQ(metering::liftPhaseComparisons(x.recs, x.groups).at(0).pairs.size(), 2u);
+  // Seed 2's default lifting later is another fill (not paired); a default
+  // run without a wall time leaves the wall-time ratio out.
+  auto f2 = rec(2, 0.005, 29.0, nullptr, 4000);
+  f2["lift_start_s"] = 2.2;
+  write(d / "f2.json", f2);
+  auto f1 = rec(1, 0.005, 28.0, nullptr, 4000);
+  f1.erase("wall_time_s");
+  write(d / "f1.json", f1);
+  x = analyse(d);
+  const auto c3 = metering::liftPhaseComparisons(x.recs, x.groups);
+  ASSERT_EQ(c3.size(), 1u);
+  ASSERT_EQ(c3[0].pairs.size(), 1u);  // seed 1 only
+  EXPECT_EQ(x.recs[c3[0].pairs[0].first].seed, 1u);
+  EXPECT_FALSE(c3[0].wall_ratio.has_value());
+  EXPECT_FALSE(c3[0].change_sd_deg.has_value());
   fs::remove_all(d);
 }
 
