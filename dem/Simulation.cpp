@@ -39,6 +39,18 @@ struct WallKey {
 
 WallKey keyOf(const WallContact& c) { return {c.sphere, c.wall, c.patch}; }
 
+/// Keeps a contact's result for the reductions: the force on sphere i and
+/// the torque on i about its centre xi (lever from the contact point cp plus
+/// rolling). The pair loop adds the torque on j.
+inline void storeResult(ContactSlot& slot, double overlap, const kernels::ContactResult& r, const Vec3& cp,
+                        const Vec3& xi) {
+  slot.active = true;
+  slot.overlap = overlap;
+  slot.normal_force = r.normal_force;
+  slot.force = r.normal_force + r.tangential_force;
+  slot.torque_i = (cp - xi).cross(slot.force) + r.roll_torque_i;
+}
+
 /// Spheres per block for wall queries: fixed, so results do not depend on the thread count.
 constexpr int32_t kWallBlock = 1024;
 
@@ -476,11 +488,7 @@ void Simulation::computeForces() {
       const PairConstants& pc = materials_.pairUnchecked(spheres_.material[i], spheres_.material[j]);
       const kernels::ContactResult r = kernels::evaluate(pc, c, hist);
       ++active;
-      slot.active = true;
-      slot.overlap = c.overlap;
-      slot.normal_force = r.normal_force;
-      slot.force = r.normal_force + r.tangential_force;
-      slot.torque_i = (cp - spheres_.x[i]).cross(slot.force) + r.roll_torque_i;
+      storeResult(slot, c.overlap, r, cp, spheres_.x[i]);
       slot.torque_j = (cp - spheres_.x[j]).cross(-slot.force) + r.roll_torque_j;
     }
 #pragma omp for schedule(dynamic, 1) nowait
@@ -553,11 +561,7 @@ size_t Simulation::wallBlockContacts(int32_t b, const SphereView& view) {
         materials_.pairUnchecked(spheres_.material[i], walls_[static_cast<size_t>(wc.wall)]->material());
     const kernels::ContactResult r = kernels::evaluate(pc, c, blk.history[k]);
     ++active;
-    slot.active = true;
-    slot.overlap = c.overlap;
-    slot.normal_force = r.normal_force;
-    slot.force = r.normal_force + r.tangential_force;
-    slot.torque_i = (cp - spheres_.x[i]).cross(slot.force) + r.roll_torque_i;
+    storeResult(slot, c.overlap, r, cp, spheres_.x[i]);
   }
   return active;
 }

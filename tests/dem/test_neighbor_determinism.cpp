@@ -49,17 +49,31 @@ TEST(NeighborList, CellGridEqualsBruteForceOnRandomPolydisperseScenes) {
 
 namespace {
 
-/// A settling pile of polydisperse spheres and a few two-sphere clumps in an
-/// open box of five planes, at the paper's seed stiffness.
-dem::Simulation settlingPile(int threads) {
+/// Seeds (material 0) and plexiglass walls (material 1) at the paper's
+/// stiffness, seed-seed rolling friction mu_r (standard model).
+dem::Simulation seedSimulation(int threads, double mu_r) {
   dem::MaterialTable mt;
   mt.addMaterial({"seed", 1197.0, 1.37e8, 0.4});
   mt.addMaterial({"plexiglass", 2700.0, 2.5e10, 0.4});
-  mt.setPair("seed", "seed", test::pairParams(0.37, 0.2, 0.01, dem::RollingModel::Standard));
+  mt.setPair("seed", "seed", test::pairParams(0.37, 0.2, mu_r, dem::RollingModel::Standard));
   mt.setPair("seed", "plexiglass", test::pairParams(0.709, 0.459, 0.0931, dem::RollingModel::Epsd));
   dem::SimulationConfig cfg;
   cfg.threads = threads;
-  dem::Simulation sim(std::move(mt), cfg);
+  return dem::Simulation(std::move(mt), cfg);
+}
+
+/// Four plexiglass side walls at x, y = +-h.
+void addSideWalls(dem::Simulation& sim, double h) {
+  sim.addWall(std::make_unique<dem::PlaneWall>(Vec3(-h, 0, 0), Vec3::UnitX(), 1));
+  sim.addWall(std::make_unique<dem::PlaneWall>(Vec3(h, 0, 0), -Vec3::UnitX(), 1));
+  sim.addWall(std::make_unique<dem::PlaneWall>(Vec3(0, -h, 0), Vec3::UnitY(), 1));
+  sim.addWall(std::make_unique<dem::PlaneWall>(Vec3(0, h, 0), -Vec3::UnitY(), 1));
+}
+
+/// A settling pile of polydisperse spheres and a few two-sphere clumps in an
+/// open box of five planes, at the paper's seed stiffness.
+dem::Simulation settlingPile(int threads) {
+  dem::Simulation sim = seedSimulation(threads, 0.01);
   std::mt19937_64 gen(7);
   std::uniform_real_distribution<double> U(0.0, 1.0);
   const int pair_t = sim.addTemplate(dem::ClumpTemplate::fromSpheres(
@@ -82,12 +96,8 @@ dem::Simulation settlingPile(int threads) {
           test::addSphere(sim, 1.5e-3 + 0.9e-3 * U(gen), p, v, Vec3::Zero(), 0);
         }
       }
-  const double h = 0.016;
   sim.addWall(std::make_unique<dem::PlaneWall>(Vec3::Zero(), Vec3::UnitZ(), 1));
-  sim.addWall(std::make_unique<dem::PlaneWall>(Vec3(-h, 0, 0), Vec3::UnitX(), 1));
-  sim.addWall(std::make_unique<dem::PlaneWall>(Vec3(h, 0, 0), -Vec3::UnitX(), 1));
-  sim.addWall(std::make_unique<dem::PlaneWall>(Vec3(0, -h, 0), Vec3::UnitY(), 1));
-  sim.addWall(std::make_unique<dem::PlaneWall>(Vec3(0, h, 0), -Vec3::UnitY(), 1));
+  addSideWalls(sim, 0.016);
   sim.setTimeStep(4e-6);
   return sim;
 }
@@ -118,14 +128,7 @@ namespace {
 /// displacement bound: it is asked about every sphere every step, without
 /// candidate lists) inside four static walls (candidate lists).
 dem::Simulation clumpsOnTurningFloor(int threads) {
-  dem::MaterialTable mt;
-  mt.addMaterial({"seed", 1197.0, 1.37e8, 0.4});
-  mt.addMaterial({"plexiglass", 2700.0, 2.5e10, 0.4});
-  mt.setPair("seed", "seed", test::pairParams(0.37, 0.2, 0.0042, dem::RollingModel::Standard));
-  mt.setPair("seed", "plexiglass", test::pairParams(0.709, 0.459, 0.0931, dem::RollingModel::Epsd));
-  dem::SimulationConfig cfg;
-  cfg.threads = threads;
-  dem::Simulation sim(std::move(mt), cfg);
+  dem::Simulation sim = seedSimulation(threads, 0.0042);
   std::vector<dem::SphereSpec> parts;
   for (int k = 0; k < 7; ++k) parts.push_back({Vec3(-3.0e-3 + 1.0e-3 * k, 0.3e-3 * (k % 2), 0), 1.0e-3 + 0.1e-3 * (k % 3)});
   const int t = sim.addTemplate(dem::ClumpTemplate::fromSpheres("rod7", parts));
@@ -146,11 +149,7 @@ dem::Simulation clumpsOnTurningFloor(int threads) {
   dem::Motion turn;
   turn.angular_speed = 3.0;  // [rad/s] about the z axis through the origin
   sim.addWall(std::make_unique<dem::PlaneWall>(Vec3::Zero(), Vec3::UnitZ(), 1, turn));
-  const double h = 0.024;
-  sim.addWall(std::make_unique<dem::PlaneWall>(Vec3(-h, 0, 0), Vec3::UnitX(), 1));
-  sim.addWall(std::make_unique<dem::PlaneWall>(Vec3(h, 0, 0), -Vec3::UnitX(), 1));
-  sim.addWall(std::make_unique<dem::PlaneWall>(Vec3(0, -h, 0), Vec3::UnitY(), 1));
-  sim.addWall(std::make_unique<dem::PlaneWall>(Vec3(0, h, 0), -Vec3::UnitY(), 1));
+  addSideWalls(sim, 0.024);
   sim.setTimeStep(4e-6);
   return sim;
 }
