@@ -274,19 +274,14 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
     // Time series and phase changes, every sample_interval.
     const double t = sim.time();
     const double tube_bottom = lift.displacement(t).z();
-    int inside = 0;
-    double speed = 0.0, top = 0.0;  // top: highest point of the seeds outside the tube [m]
     const auto& B = sim.bodies();
-    const auto& S = sim.spheres();
-    for (size_t b = 0; b < B.size(); ++b) {
-      speed += B.v[b].norm();
-      if (B.x[b].head<2>().norm() < cfg.tube_inner_radius && B.x[b].z() > tube_bottom) {
-        ++inside;  // still in the (rising) tube, possibly jammed: not part of the pile
-        continue;
-      }
-      for (int32_t k = B.first_sphere[b]; k < B.first_sphere[b] + B.sphere_count[b]; ++k)
-        top = std::max(top, S.x[static_cast<size_t>(k)].z() + S.radius[static_cast<size_t>(k)]);
-    }
+    const bool lifting = phase == Phase::Lift;
+    const TubeCount tc = countTubeSeeds(B, sim.spheres(), cfg.tube_inner_radius, tube_bottom,
+                                        lifting ? lift.velocity : Vec3::Zero());
+    const int inside = tc.inside;
+    const double top = tc.top;
+    double speed = 0.0;
+    for (size_t b = 0; b < B.size(); ++b) speed += B.v[b].norm();
     res.series.time.push_back(t);
     res.series.kinetic.push_back(sim.kineticEnergy());
     res.series.potential.push_back(sim.potentialEnergy());
@@ -307,13 +302,20 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
         res.lift_steps = -sim.stepCount();
       }
       if (!cfg.quiet) spdlog::info("repose: fill at rest at t = {:.3f} s (v_rms {:.2e} m/s), lifting at {} m/s", t, vrms, cfg.lift_speed);
-    } else if (phase == Phase::Lift && inside == 0 && tube_bottom > top + cfg.clearance) {
-      // All seeds out of the tube and the tube clear of the pile. (Seeds jammed
-      // in the tube keep it lifting until the time limit: reported as not settled.)
+    } else if (phase == Phase::Lift && tube_bottom > top + cfg.clearance &&
+               (inside == 0 || (inside <= cfg.carried_limit && tc.carried == inside))) {
+      // All seeds out of the tube, or the few left in it carried up with it
+      // (stuck: they would never come out), and the tube clear of the pile.
+      // (More seeds jammed in the tube keep it lifting until the time limit:
+      // reported as not settled.)
       lift.translation_stop = t;
       sim.setWallMotion(tube_id, lift);
       phase = Phase::Rest;
+      res.carried = inside;
       if (!cfg.quiet) spdlog::info("repose: tube clear of the pile at t = {:.3f} s, {} seeds still inside", t, inside);
+      if (inside > 0)
+        spdlog::warn("repose: {} seed(s) carried up by the tube (moving with it, stuck on it) are left out of the pile",
+                     inside);
     } else if (phase == Phase::Rest && vrms < cfg.rest_speed) {
       res.settled = true;
       res.settle_time = t;
@@ -347,8 +349,23 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   ReposeAngleOptions ao = cfg.angle;
   ao.axis = Eigen::Vector2d::Zero();
   ao.floor_z = 0.0;
+  // The pile is what is outside the tube: seeds left in it are not measured.
+  std::vector<Vec3> pile_x;
+  std::vector<double> pile_r;
+  {
+    const auto& B = sim.bodies();
+    const auto& S = sim.spheres();
+    const double tube_bottom = lift.displacement(sim.time()).z();
+    for (size_t b = 0; b < B.size(); ++b) {
+      if (B.x[b].head<2>().norm() < cfg.tube_inner_radius && B.x[b].z() > tube_bottom) continue;
+      for (int32_t k = B.first_sphere[b]; k < B.first_sphere[b] + B.sphere_count[b]; ++k) {
+        pile_x.push_back(S.x[static_cast<size_t>(k)]);
+        pile_r.push_back(S.radius[static_cast<size_t>(k)]);
+      }
+    }
+  }
   try {
-    res.angle = measureReposeAngle(sim.spheres().x, sim.spheres().radius, ao);
+    res.angle = measureReposeAngle(pile_x, pile_r, ao);
   } catch (const InputError& e) {
     res.angle_error = e.what();
     if (!cfg.quiet) spdlog::warn("repose: angle not measurable: {}", e.what());
@@ -454,6 +471,22 @@ std::string materialsText(const ReposeConfig& c) {
 }
 }  // namespace
 
+TubeCount countTubeSeeds(const dem::BodyArrays& B, const dem::SphereArrays& S, double tube_inner_radius,
+                         double tube_bottom, const Vec3& tube_velocity) {
+  TubeCount c;
+  const double tol = 0.2 * tube_velocity.norm();  // [m/s] "moves with the tube"
+  for (size_t b = 0; b < B.size(); ++b) {
+    if (B.x[b].head<2>().norm() < tube_inner_radius && B.x[b].z() > tube_bottom) {
+      ++c.inside;  // still in the (rising) tube: not part of the pile
+      if (tol > 0.0 && (B.v[b] - tube_velocity).norm() <= tol) ++c.carried;
+      continue;
+    }
+    for (int32_t k = B.first_sphere[b]; k < B.first_sphere[b] + B.sphere_count[b]; ++k)
+      c.top = std::max(c.top, S.x[static_cast<size_t>(k)].z() + S.radius[static_cast<size_t>(k)]);
+  }
+  return c;
+}
+
 std::string reposeScenario(const ReposeConfig& c) {
   nlohmann::json k;
   k["materials"] = textDigest(materialsText(c));
@@ -468,6 +501,7 @@ std::string reposeScenario(const ReposeConfig& c) {
   k["time_step_s"] = c.time_step ? nlohmann::json(*c.time_step) : nlohmann::json("recommended");
   // Only when on, so that records made before the option keep their digest.
   if (c.adaptive_lift_step) k["lift_time_step"] = {{"adaptive_check_steps", c.lift_step_check}};
+  if (c.carried_limit != ReposeConfig{}.carried_limit) k["carried_limit"] = c.carried_limit;
   k["sample_interval_s"] = c.sample_interval;  // also when the lift starts and rest is checked
   k["angle"] = {{"azimuths", c.angle.azimuths},
                 {"pixel_m", c.angle.pixel},
@@ -519,6 +553,7 @@ std::string reposeJson(const ReposeConfig& cfg, const ReposeResult& r) {
   if (cfg.skin > 0.0) j["skin_m"] = cfg.skin;
   j["wall_time_s"] = r.wall_time;
   j["settled"] = r.settled;
+  j["seeds_carried_by_tube"] = r.carried;
   j["settle_time_s"] = r.settle_time;
   j["lift_start_s"] = r.lift_start;
   j["fill_end_s"] = r.fill_end;

@@ -6,6 +6,7 @@
 // (metering/ReposeAngle.hpp). One run is a function of (config, seed).
 #include "dem/MaterialTable.hpp"
 #include "dem/SeedShapes.hpp"
+#include "dem/Simulation.hpp"
 #include "metering/ReposeAngle.hpp"
 
 #include <filesystem>
@@ -47,6 +48,12 @@ struct ReposeConfig {
   double rest_speed = 0.002;
   double settle_limit = 3.0;       ///< [s] longest wait for the fill to come to rest before lifting anyway
   double clearance = 0.01;         ///< [m] tube stops once no seed is inside and its bottom is this far above the pile
+  /// Seeds still in the rising tube that move with it (stuck on it, carried
+  /// up) and so never come out: up to this many do not hold up the end of the
+  /// lift. They are left out of the pile and its angle, and reported
+  /// (`seeds_carried_by_tube`). More of them (a plug) keep the tube lifting
+  /// until the time limit: not settled.
+  int carried_limit = 5;
   double time_limit = 40.0;        ///< [s] simulated; a run that hits it is reported as not settled
   /// Surface resolution of the horse-tooth and prism clumps (docs/seeds.md,
   /// "Clump resolution"); the default is the documented layout.
@@ -86,6 +93,9 @@ struct ReposeSeries {
 struct ReposeResult {
   ReposeAngleResult angle;
   bool settled = false;
+  /// Seeds carried up by the tube when the lift ended (ReposeConfig::carried_limit);
+  /// they are not part of the pile.
+  int carried = 0;
   double settle_time = 0.0;   ///< [s] simulated time when the pile came to rest
   double lift_start = 0.0;    ///< [s]
   double fill_end = 0.0;      ///< [s] last seed generated
@@ -107,6 +117,18 @@ struct ReposeResult {
   ReposeSeries series;
   std::string angle_error;    ///< non-empty if the angle could not be measured (e.g. collapsed pile)
 };
+
+/// Seeds in the tube at one instant: `inside` have their centre inside the
+/// bore (radius < inner radius) and above the tube's bottom edge; `carried`
+/// of those move with the tube (|v - v_tube| <= 0.2 |v_tube|, and the tube
+/// moves); `top` [m] is the highest sphere point of the seeds outside it.
+struct TubeCount {
+  int inside = 0;
+  int carried = 0;
+  double top = 0.0;
+};
+TubeCount countTubeSeeds(const dem::BodyArrays& bodies, const dem::SphereArrays& spheres, double tube_inner_radius,
+                         double tube_bottom, const dem::Vec3& tube_velocity);
 
 /// The material table a repose run uses: the parameter file (default
 /// metering/params/paper.toml), the stiffness scale, --mu-r (mix: every

@@ -103,6 +103,10 @@ int main(int argc, char** argv) {
   repose->add_option("--params", rc.params, "materials and pairs file (default metering/params/paper.toml)");
   repose->add_option("--cylinder", rc.cylinder, "tube mesh (default meshes/repose/cylinder.stl)");
   repose->add_option("--rate", rc.rate, "seed generation rate [1/s]")->capture_default_str();
+  repose->add_option("--carried-limit", rc.carried_limit,
+                     "seeds carried up by the tube (stuck on it) that may be left out of the pile")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   repose->add_option("--time-limit", rc.time_limit, "simulated time limit [s]")->capture_default_str();
   repose->add_option("--clump-spacing", rc.clump.row_spacing,
                      "horse-tooth/prism clumps: largest in-row centre spacing / sphere diameter (docs/seeds.md)")

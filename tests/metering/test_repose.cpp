@@ -44,6 +44,7 @@ TEST(Repose, SmallRunIsDeterministicAcrossThreadsAndEndsAtRest) {
   ASSERT_EQ(a.steps, b.steps);
   EXPECT_TRUE(a.settled);
   EXPECT_EQ(a.series.inside.back(), 0) << "seeds left in the lifted tube";
+  EXPECT_EQ(a.carried, 0);
   EXPECT_EQ(a.series.inserted.back(), 40);
   EXPECT_GT(a.lift_start, a.fill_end);
   EXPECT_GT(a.settle_time, a.lift_start);
@@ -53,7 +54,7 @@ TEST(Repose, SmallRunIsDeterministicAcrossThreadsAndEndsAtRest) {
   EXPECT_EQ(a.angle_error, b.angle_error);
   EXPECT_EQ(a.angle.angle_deg, b.angle.angle_deg);
   const auto j = nlohmann::json::parse(metering::reposeJson(smallConfig(1), a));
-  for (const char* k : {"angle_deg", "settled", "settle_time_s", "seeds", "steps", "wall_time_s"})
+  for (const char* k : {"angle_deg", "settled", "settle_time_s", "seeds", "steps", "wall_time_s", "seeds_carried_by_tube"})
     EXPECT_TRUE(j.contains(k)) << k;
   // The record says which build made it: project version and git commit.
   ASSERT_TRUE(j.contains("code_version"));
@@ -130,6 +131,33 @@ TEST(Repose, RadialProfileCountsEachShapeInItsRing) {
   EXPECT_FALSE(j["radial_distance"]["prism"].contains("sd_mm"));
 }
 
+TEST(Repose, SeedsMovingWithTheRisingTubeCountAsCarried) {
+  // One sphere per body, radius 3 mm; the tube bottom at 60 mm, inner radius 25 mm, rising at 1.25 mm/s.
+  dem::BodyArrays B;
+  dem::SphereArrays S;
+  auto body = [&](dem::Vec3 x, dem::Vec3 v) {
+    B.x.push_back(x);
+    B.v.push_back(v);
+    B.first_sphere.push_back(static_cast<int32_t>(S.x.size()));
+    B.sphere_count.push_back(1);
+    S.x.push_back(x);
+    S.radius.push_back(0.003);
+  };
+  const dem::Vec3 up(0, 0, 0.00125);
+  body({0.010, 0.0, 0.080}, up + dem::Vec3(1e-5, 0, -1e-5));  // in the bore, above the bottom edge, moving with it
+  body({0.0, -0.015, 0.070}, {0, 0, -0.05});                  // in the bore, falling out
+  body({0.040, 0.0, 0.020}, {0, 0, 0});                       // outside the bore: the pile
+  body({0.0, 0.010, 0.050}, up);                              // in the bore but below the bottom edge: the pile
+  const auto c = metering::countTubeSeeds(B, S, 0.025, 0.060, up);
+  EXPECT_EQ(c.inside, 2);
+  EXPECT_EQ(c.carried, 1);
+  EXPECT_DOUBLE_EQ(c.top, 0.053);  // the highest seed outside the tube: 50 mm + 3 mm
+  // A tube at rest carries nothing; a seed at 0.75 x the tube's speed is not carried.
+  EXPECT_EQ(metering::countTubeSeeds(B, S, 0.025, 0.060, dem::Vec3::Zero()).carried, 0);
+  B.v[0] = 0.75 * up;
+  EXPECT_EQ(metering::countTubeSeeds(B, S, 0.025, 0.060, up).carried, 0);
+}
+
 TEST(Repose, ScenarioDigestChangesWithWhatShapesThePileOnly) {
   const metering::ReposeConfig base;
   const std::string d0 = metering::reposeScenarioDigest(base);
@@ -159,6 +187,7 @@ TEST(Repose, ScenarioDigestChangesWithWhatShapesThePileOnly) {
   differs([](auto& c) { c.clearance = 0.02; }, "clearance");
   differs([](auto& c) { c.time_step = 1e-6; }, "fixed time step");
   differs([](auto& c) { c.adaptive_lift_step = true; }, "adaptive lift step");
+  differs([](auto& c) { c.carried_limit = 0; }, "seeds the tube may carry away");
   differs([](auto& c) { c.angle.azimuths = 4; }, "azimuths");
   differs([](auto& c) { c.angle.band_high = 0.7; }, "fit band");
   differs([](auto& c) { c.sample_interval = 0.02; }, "sampling (rest and the lift start are checked on it)");
