@@ -131,6 +131,24 @@ TEST(Repose, RadialProfileCountsEachShapeInItsRing) {
   EXPECT_FALSE(j["radial_distance"]["prism"].contains("sd_mm"));
 }
 
+TEST(Repose, AFillThatCannotFinishFailsClearly) {
+  // 150 seeds of ~8 mm into a 15 mm slab just above the floor of a 50 mm
+  // tube: once the slab is full and the seeds in it are at rest, no room opens.
+  metering::ReposeConfig c = smallConfig(2);
+  c.seeds = 150;
+  c.fill_bottom = 0.0;
+  c.fill_top = 0.015;
+  c.settle_limit = 0.2;
+  try {
+    metering::runRepose(c);
+    FAIL() << "expected an error";
+  } catch (const dem::InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("of 150 seeds could be generated"), std::string::npos) << m;
+    EXPECT_NE(m.find("insertion slab (0-15 mm"), std::string::npos) << m;
+  }
+}
+
 TEST(Repose, SeedsMovingWithTheRisingTubeCountAsCarried) {
   // One sphere per body, radius 3 mm; the tube bottom at 60 mm, inner radius 25 mm, rising at 1.25 mm/s.
   dem::BodyArrays B;
