@@ -27,6 +27,13 @@ namespace {
 using dem::InputError;
 using dem::Vec3;
 
+namespace {
+/// A seed whose centre is inside the tube's bore and above its bottom edge [m]: not part of the pile.
+bool inTube(const Vec3& x, double tube_inner_radius, double tube_bottom) {
+  return x.head<2>().norm() < tube_inner_radius && x.z() > tube_bottom;
+}
+}  // namespace
+
 std::filesystem::path sourcePath(const char* rel) { return std::filesystem::path(SEEDDEM_SOURCE_DIR) / rel; }
 
 /// Seed shapes in insertion order: exact counts by largest remainder, shuffled.
@@ -368,7 +375,7 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
     const auto& S = sim.spheres();
     const double tube_bottom = lift.displacement(sim.time()).z();
     for (size_t b = 0; b < B.size(); ++b) {
-      if (B.x[b].head<2>().norm() < cfg.tube_inner_radius && B.x[b].z() > tube_bottom) continue;
+      if (inTube(B.x[b], cfg.tube_inner_radius, tube_bottom)) continue;
       for (int32_t k = B.first_sphere[b]; k < B.first_sphere[b] + B.sphere_count[b]; ++k) {
         pile_x.push_back(S.x[static_cast<size_t>(k)]);
         pile_r.push_back(S.radius[static_cast<size_t>(k)]);
@@ -487,7 +494,7 @@ TubeCount countTubeSeeds(const dem::BodyArrays& B, const dem::SphereArrays& S, d
   TubeCount c;
   const double tol = 0.2 * tube_velocity.norm();  // [m/s] "moves with the tube"
   for (size_t b = 0; b < B.size(); ++b) {
-    if (B.x[b].head<2>().norm() < tube_inner_radius && B.x[b].z() > tube_bottom) {
+    if (inTube(B.x[b], tube_inner_radius, tube_bottom)) {
       ++c.inside;  // still in the (rising) tube: not part of the pile
       if (tol > 0.0 && (B.v[b] - tube_velocity).norm() <= tol) ++c.carried;
       continue;
