@@ -46,13 +46,17 @@ struct ReposeConfig {
   double insert_speed = 1.0;       ///< [m/s] initial downward speed of generated seeds
   /// "At rest": root-mean-square seed speed below this [m/s].
   double rest_speed = 0.002;
-  double settle_limit = 3.0;       ///< [s] longest wait for the fill to come to rest before lifting anyway
+  /// [s] longest wait for the fill to come to rest before lifting anyway; also
+  /// how long generation may stall (no seed placed, the tube at rest) before
+  /// the run ends as not settled (`fill_error`)
+  double settle_limit = 3.0;
   double clearance = 0.01;         ///< [m] tube stops once no seed is inside and its bottom is this far above the pile
-  /// Seeds still in the rising tube that move with it (stuck on it, carried
-  /// up) and so never come out: up to this many do not hold up the end of the
-  /// lift. They are left out of the pile and its angle, and reported
-  /// (`seeds_carried_by_tube`). More of them (a plug) keep the tube lifting
-  /// until the time limit: not settled.
+  /// Seeds still in the rising tube that rise with it (stuck on it, carried
+  /// up) for kCarriedWindow and so never come out: up to this many do not hold
+  /// up the end of the lift. Seeds still in the tube at the end are left out
+  /// of the pile and its angle, and reported (`seeds_carried_by_tube`). More
+  /// of them (a plug) keep the tube lifting until the time limit: not
+  /// settled. Records made before the key behave as with 0.
   int carried_limit = 5;
   double time_limit = 40.0;        ///< [s] simulated; a run that hits it is reported as not settled
   /// Surface resolution of the horse-tooth and prism clumps (docs/seeds.md,
@@ -93,9 +97,11 @@ struct ReposeSeries {
 struct ReposeResult {
   ReposeAngleResult angle;
   bool settled = false;
-  /// Seeds carried up by the tube when the lift ended (ReposeConfig::carried_limit);
+  /// Seeds still in the tube at the end (carried up by it, ReposeConfig::carried_limit);
   /// they are not part of the pile.
   int carried = 0;
+  /// Non-empty when the fill could not finish (generation stalled): no pile, not settled.
+  std::string fill_error;
   double settle_time = 0.0;   ///< [s] simulated time when the pile came to rest
   double lift_start = 0.0;    ///< [s]
   double fill_end = 0.0;      ///< [s] last seed generated
@@ -120,8 +126,8 @@ struct ReposeResult {
 
 /// Seeds in the tube at one instant: `inside` have their centre inside the
 /// bore (radius < inner radius) and above the tube's bottom edge; `carried`
-/// of those move with the tube (|v - v_tube| <= 0.2 |v_tube|, and the tube
-/// moves); `top` [m] is the highest sphere point of the seeds outside it.
+/// of those rise with it (v_z > 0.1 x the tube's upward speed; a free seed in
+/// the bore falls); `top` [m] is the highest sphere point of the seeds outside it.
 struct TubeCount {
   int inside = 0;
   int carried = 0;
@@ -129,6 +135,15 @@ struct TubeCount {
 };
 TubeCount countTubeSeeds(const dem::BodyArrays& bodies, const dem::SphereArrays& spheres, double tube_inner_radius,
                          double tube_bottom, const dem::Vec3& tube_velocity);
+
+/// How long [s] the seeds left in the tube must rise with it before the lift ends without them.
+inline constexpr double kCarriedWindow = 0.5;
+
+/// The end of the lift, checked at each sample at time t [s]: the tube clear of
+/// the pile and no seed left in it, or at most `carried_limit` left and all of
+/// them carried (TubeCount::carried) at every sample for kCarriedWindow.
+/// `held_since` carries the start of that stretch between calls (-1: none).
+bool liftCanEnd(const TubeCount& c, bool tube_clear, int carried_limit, double t, double& held_since);
 
 /// The material table a repose run uses: the parameter file (default
 /// metering/params/paper.toml), the stiffness scale, --mu-r (mix: every

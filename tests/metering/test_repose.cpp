@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <tuple>
 
 using namespace seeddem;
 
@@ -131,7 +132,7 @@ TEST(Repose, RadialProfileCountsEachShapeInItsRing) {
   EXPECT_FALSE(j["radial_distance"]["prism"].contains("sd_mm"));
 }
 
-TEST(Repose, AFillThatCannotFinishFailsClearly) {
+TEST(Repose, AFillThatCannotFinishEndsWithTheReason) {
   // 150 seeds of ~8 mm into a 15 mm slab just above the floor of a 50 mm
   // tube: once the slab is full and the seeds in it are at rest, no room opens.
   metering::ReposeConfig c = smallConfig(2);
@@ -139,17 +140,16 @@ TEST(Repose, AFillThatCannotFinishFailsClearly) {
   c.fill_bottom = 0.0;
   c.fill_top = 0.015;
   c.settle_limit = 0.2;
-  try {
-    metering::runRepose(c);
-    FAIL() << "expected an error";
-  } catch (const dem::InputError& e) {
-    const std::string m = e.what();
-    EXPECT_NE(m.find("of 150 seeds could be generated"), std::string::npos) << m;
-    EXPECT_NE(m.find("insertion slab (0-15 mm"), std::string::npos) << m;
-  }
+  const auto r = metering::runRepose(c);
+  EXPECT_FALSE(r.settled);
+  EXPECT_LT(r.series.inserted.back(), 150);
+  EXPECT_NE(r.fill_error.find("of 150 seeds could be generated"), std::string::npos) << r.fill_error;
+  EXPECT_NE(r.fill_error.find("insertion slab (0-15 mm"), std::string::npos) << r.fill_error;
+  EXPECT_EQ(r.angle_error, r.fill_error);
+  EXPECT_LT(r.series.time.back(), 1.5);  // ended soon after the stall, not at the 3 s time limit
 }
 
-TEST(Repose, SeedsMovingWithTheRisingTubeCountAsCarried) {
+TEST(Repose, SeedsRisingWithTheTubeCountAsCarried) {
   // One sphere per body, radius 3 mm; the tube bottom at 60 mm, inner radius 25 mm, rising at 1.25 mm/s.
   dem::BodyArrays B;
   dem::SphereArrays S;
@@ -162,18 +162,45 @@ TEST(Repose, SeedsMovingWithTheRisingTubeCountAsCarried) {
     S.radius.push_back(0.003);
   };
   const dem::Vec3 up(0, 0, 0.00125);
-  body({0.010, 0.0, 0.080}, up + dem::Vec3(1e-5, 0, -1e-5));  // in the bore, above the bottom edge, moving with it
-  body({0.0, -0.015, 0.070}, {0, 0, -0.05});                  // in the bore, falling out
-  body({0.040, 0.0, 0.020}, {0, 0, 0});                       // outside the bore: the pile
-  body({0.0, 0.010, 0.050}, up);                              // in the bore but below the bottom edge: the pile
+  body({0.010, 0.0, 0.080}, 0.64 * up + dem::Vec3(1e-4, 0, 0));  // in the bore, above the bottom edge, rising (slipping)
+  body({0.0, -0.015, 0.070}, {0, 0, -0.05});                     // in the bore, falling out
+  body({0.040, 0.0, 0.020}, {0, 0, 0});                          // outside the bore: the pile
+  body({0.0, 0.010, 0.050}, up);                                 // in the bore but below the bottom edge: the pile
   const auto c = metering::countTubeSeeds(B, S, 0.025, 0.060, up);
   EXPECT_EQ(c.inside, 2);
   EXPECT_EQ(c.carried, 1);
   EXPECT_DOUBLE_EQ(c.top, 0.053);  // the highest seed outside the tube: 50 mm + 3 mm
-  // A tube at rest carries nothing; a seed at 0.75 x the tube's speed is not carried.
+  // A tube at rest carries nothing; a seed at rest in a rising tube is not carried.
   EXPECT_EQ(metering::countTubeSeeds(B, S, 0.025, 0.060, dem::Vec3::Zero()).carried, 0);
-  B.v[0] = 0.75 * up;
+  B.v[0] = dem::Vec3(0, 0, 0.05 * up.z());
   EXPECT_EQ(metering::countTubeSeeds(B, S, 0.025, 0.060, up).carried, 0);
+}
+
+TEST(Repose, TheLiftEndsWithoutCarriedSeedsOnlyAfterTheWindow) {
+  const double w = metering::kCarriedWindow;
+  metering::TubeCount empty, one_carried, one_free, many;
+  one_carried.inside = one_carried.carried = 1;
+  one_free.inside = 1;
+  many.inside = many.carried = 6;
+  double held = -1.0;
+  EXPECT_TRUE(metering::liftCanEnd(empty, true, 5, 1.0, held));    // the usual end
+  EXPECT_FALSE(metering::liftCanEnd(empty, false, 5, 1.0, held));  // not clear of the pile yet
+  // One seed rising with the tube: the lift goes on for the window, then ends.
+  held = -1.0;
+  EXPECT_FALSE(metering::liftCanEnd(one_carried, true, 5, 10.0, held));
+  EXPECT_FALSE(metering::liftCanEnd(one_carried, true, 5, 10.0 + 0.5 * w, held));
+  EXPECT_TRUE(metering::liftCanEnd(one_carried, true, 5, 10.0 + w, held));
+  // A sample where it does not rise (a bounce) restarts the window.
+  held = -1.0;
+  EXPECT_FALSE(metering::liftCanEnd(one_carried, true, 5, 10.0, held));
+  EXPECT_FALSE(metering::liftCanEnd(one_free, true, 5, 10.0 + 0.6 * w, held));
+  EXPECT_FALSE(metering::liftCanEnd(one_carried, true, 5, 10.0 + 1.2 * w, held));
+  EXPECT_TRUE(metering::liftCanEnd(one_carried, true, 5, 10.0 + 2.2 * w, held));
+  // More than the limit (a plug), a limit of 0, or the tube not yet clear: never.
+  for (auto [c, limit, clear] : {std::tuple{many, 5, true}, {one_carried, 0, true}, {one_carried, 5, false}}) {
+    held = -1.0;
+    for (int k = 0; k < 100; ++k) EXPECT_FALSE(metering::liftCanEnd(c, clear, limit, 0.01 * k * w, held));
+  }
 }
 
 TEST(Repose, ScenarioDigestChangesWithWhatShapesThePileOnly) {
