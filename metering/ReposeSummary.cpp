@@ -181,6 +181,12 @@ ReposeRecord readRecord(const fs::path& file, const fs::path& params, const Defa
   r.radius_mm = number("pile_radius_mm", 0.0);
   r.wall_time_s = number("wall_time_s", 0.0);
   r.steps = static_cast<long>(number("steps", 0.0));
+  if (j.contains("seeds_carried_by_tube")) {
+    const auto& c = j["seeds_carried_by_tube"];
+    need("seeds_carried_by_tube", c.is_number_integer() && c.get<long>() >= 0 && c.get<long>() <= r.seeds,
+         "a whole number of seeds between 0 and 'seeds'");
+    r.carried = c.get<int>();
+  }
   if (j.contains("lift_start_s")) r.lift_start_s = number("lift_start_s", 0.0);
   if (j.contains("lift_time_step")) {
     const auto& l = j["lift_time_step"];
@@ -336,6 +342,7 @@ std::vector<ReposeGroup> groupReposeRecords(const std::vector<ReposeRecord>& rec
       g.settled += r.settled ? 1 : 0;
       if (!r.angle_deg || !r.settled) continue;  // a pile still moving is not a repose angle
       a.push_back(*r.angle_deg);
+      g.carried += r.carried;
       side += r.side_sd_deg;
       h += r.height_mm;
       rad += r.radius_mm;
@@ -542,6 +549,15 @@ std::string summaryMarkdown(const std::vector<ReposeRecord>& records, const std:
         " | ", g.measured ? fmt("%.1f mm", g.radius_mm) : none, " | ", std::to_string(g.settled), "/",
         std::to_string(g.members.size()), " |\n");
   }
+  // Piles measured without the seeds the tube carried up (ReposeConfig::carried_limit).
+  std::string carried;
+  for (const auto& g : groups)
+    for (size_t m : g.members)
+      if (records[m].carried > 0)
+        add(carried, carried.empty() ? "" : "; ", g.label, ", seed ", std::to_string(records[m].seed), ": ",
+            std::to_string(records[m].carried));
+  if (!carried.empty())
+    add(s, "\nSeeds left in the rising tube (carried up; not in the pile or its angle): ", carried, ".\n");
   if (!halvings.empty()) {
     s += "\nLift speed halved (criterion: |change| < pooled sd between piles; resolved: |change| > 2 se):\n\n"
          "| test | fast → slow | change | pooled sd | se of change | verdict | same-fill pairs |\n"
@@ -636,6 +652,7 @@ std::string summaryJson(const std::vector<ReposeRecord>& records, const std::vec
                      {"piles", g.members.size()},
                      {"measured", g.measured},
                      {"settled", g.settled},
+                     {"seeds_carried_by_tube", g.carried},
                      {"angle_mean_deg", g.measured ? nlohmann::json(g.mean_deg) : nlohmann::json(nullptr)},
                      {"angle_sd_deg", opt(g.sd_deg)},
                      {"angle_se_deg", opt(g.se_deg)},
@@ -650,6 +667,7 @@ std::string summaryJson(const std::vector<ReposeRecord>& records, const std::vec
                            {"seed", r.seed},
                            {"angle_deg", opt(r.angle_deg)},
                            {"settled", r.settled},
+                           {"seeds_carried_by_tube", r.carried},
                            {"rolling_friction_from_params", r.rolling_from_params},
                            {"scenario_recorded", r.scenario_recorded},
                            {"code_version", r.code_version}});

@@ -41,6 +41,9 @@ struct ReposeRecord {
   double side_sd_deg = 0.0;         ///< spread over the sides of this one pile
   double height_mm = 0.0, radius_mm = 0.0;
   bool settled = false;
+  /// Seeds left in the rising tube at the end (`seeds_carried_by_tube`: carried
+  /// up, not part of the pile and its angle); 0 for records before the key.
+  int carried = 0;
   long steps = 0;
   /// Steps from the lift on (`lift_time_step.steps`, adaptive runs only).
   std::optional<long> lift_steps;
@@ -96,6 +99,7 @@ struct ReposeGroup {
   double side_sd_deg = 0.0;     ///< mean of the piles' own side sd
   double height_mm = 0.0, radius_mm = 0.0;  ///< means
   int settled = 0;
+  int carried = 0;              ///< seeds left in the tube, summed over the measured piles
 };
 
 /// Groups in order of first appearance; members sorted by random seed.

@@ -19,6 +19,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <numeric>
 
 namespace seeddem::metering {
@@ -369,7 +370,6 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   if (!res.settled && res.fill_error.empty() && !cfg.quiet)
     spdlog::warn("repose: not at rest within the time limit of {} s (reported as not settled)", cfg.time_limit);
 
-  for (size_t b = 0; b < sim.bodies().size(); ++b) res.radial_distance.push_back(sim.bodies().x[b].head<2>().norm());
   ReposeAngleOptions ao = cfg.angle;
   ao.axis = Eigen::Vector2d::Zero();
   ao.floor_z = 0.0;
@@ -382,9 +382,11 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
     const double tube_bottom = lift.displacement(sim.time()).z();
     for (size_t b = 0; b < B.size(); ++b) {
       if (inTube(B.x[b], cfg.tube_inner_radius, tube_bottom)) {
+        res.radial_distance.push_back(std::numeric_limits<double>::quiet_NaN());  // not in the pile
         if (res.fill_error.empty()) ++res.carried;
         continue;
       }
+      res.radial_distance.push_back(B.x[b].head<2>().norm());
       for (int32_t k = B.first_sphere[b]; k < B.first_sphere[b] + B.sphere_count[b]; ++k) {
         pile_x.push_back(S.x[static_cast<size_t>(k)]);
         pile_r.push_back(S.radius[static_cast<size_t>(k)]);
@@ -615,7 +617,7 @@ std::string reposeJson(const ReposeConfig& cfg, const ReposeResult& r) {
   for (const char* s : {"horse-tooth", "prism", "spherical"}) {
     std::vector<double> d;
     for (size_t b = 0; b < r.radial_distance.size(); ++b)
-      if (r.shapes[b] == s) d.push_back(r.radial_distance[b] * 1e3);
+      if (r.shapes[b] == s && std::isfinite(r.radial_distance[b])) d.push_back(r.radial_distance[b] * 1e3);
     if (d.empty()) continue;
     std::sort(d.begin(), d.end());
     const double n = static_cast<double>(d.size());

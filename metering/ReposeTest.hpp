@@ -116,7 +116,9 @@ struct ReposeResult {
   int seeds = 0;
   int spheres = 0;
   std::vector<std::string> shapes;  ///< per seed
-  std::vector<double> radial_distance;  ///< [m] per seed, from the axis at the end
+  /// [m] per seed, from the axis at the end; NaN for a seed left in the tube
+  /// (carried up, not part of the pile: left out of the radial statistics).
+  std::vector<double> radial_distance;
   /// Seed-seed rolling friction actually used, per shape pair (after --mu-r and
   /// pair overrides), so that a run record says which sweep point it is.
   std::vector<std::tuple<std::string, std::string, double>> rolling_friction;

@@ -169,6 +169,10 @@ int main(int argc, char** argv) {
   cal->add_option("--stiffness-scale", cc.base.stiffness_scale, "multiply the seed shear modulus")->capture_default_str();
   cal->add_option("--rate", cc.base.rate, "seed generation rate [1/s]")->capture_default_str();
   cal->add_option("--time-limit", cc.base.time_limit, "simulated time limit per run [s]")->capture_default_str();
+  cal->add_option("--carried-limit", cc.base.carried_limit,
+                  "seeds carried up by the tube that may be left out of a pile (as for repose)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   cal->add_option("-t,--threads", cc.base.threads, "OpenMP threads per run when --jobs 1 (0 = all cores)");
   cal->add_option("--json", cal_json, "write the calibration summary as JSON");
   cal->add_option("--write-params", cal_params_out, "write the parameter file with the calibrated mu_r");

@@ -246,6 +246,9 @@ TEST(Calibration, ResumesFromTheRunsFolderAndReportsAMissingFit) {
   const auto g = metering::runCalibration(c);
   for (const auto& r : g.runs) EXPECT_FALSE(r.reused);
   EXPECT_EQ(nlohmann::json::parse(metering::calibrationJson(c, g))["lift_time_step"], "adaptive");
+  c.base.adaptive_lift_step = false;
+  c.base.carried_limit = 0;  // another end-of-lift rule: nothing may be reused
+  for (const auto& r : metering::runCalibration(c).runs) EXPECT_FALSE(r.reused);
   c.mu_r = {0.1, 0.1};
   EXPECT_THROW(metering::runCalibration(c), dem::InputError);
   std::filesystem::remove_all(d);

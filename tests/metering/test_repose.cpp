@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <tuple>
 
 using namespace seeddem;
@@ -130,6 +131,16 @@ TEST(Repose, RadialProfileCountsEachShapeInItsRing) {
   EXPECT_NEAR(sph["sd_mm"].get<double>(), 1.1 / std::sqrt(2.0), 1e-9);
   EXPECT_NEAR(sph["se_mm"].get<double>(), 0.55, 1e-9);
   EXPECT_FALSE(j["radial_distance"]["prism"].contains("sd_mm"));
+
+  // A seed left in the tube (carried up: NaN distance) is in neither the
+  // per-shape statistics nor the rings.
+  r.shapes.push_back("spherical");
+  r.radial_distance.push_back(std::numeric_limits<double>::quiet_NaN());
+  const auto jt = nlohmann::json::parse(metering::reposeJson(cfg, r));
+  EXPECT_EQ(jt["radial_distance"]["spherical"]["count"], 2);
+  EXPECT_NEAR(jt["radial_distance"]["spherical"]["mean_mm"].get<double>(), 4.55, 1e-9);
+  const auto pt = metering::radialProfile(r, 0.005);
+  EXPECT_EQ(pt.counts, p.counts);
 }
 
 TEST(Repose, AFillThatCannotFinishEndsWithTheReason) {

@@ -199,6 +199,43 @@ TEST(ReposeSummary, PilesNotAtRestAreCountedButLeftOutOfTheStatistics) {
   EXPECT_EQ(g.settled, 3);
   EXPECT_DOUBLE_EQ(g.mean_deg, 22.0);
   EXPECT_NEAR(*g.sd_deg, std::sqrt(2.0), 1e-12);
+  EXPECT_EQ(g.carried, 0);  // records without the key: none carried
+  fs::remove_all(d);
+}
+
+TEST(ReposeSummary, SeedsCarriedByTheTubeAreCountedAndShown) {
+  const auto d = tempDir("carried");
+  auto a = record("spherical", 1, 0.01, 21.0);
+  a["seeds_carried_by_tube"] = 2;
+  write(d / "a.json", a);
+  auto b = record("spherical", 2, 0.01, 23.0);
+  b["seeds_carried_by_tube"] = 0;
+  write(d / "b.json", b);
+  auto c = record("spherical", 3, 0.01, 30.0);
+  c["settled"] = false;  // not in the statistics: neither are its carried seeds
+  c["seeds_carried_by_tube"] = 4;
+  write(d / "c.json", c);
+  const auto an = analyse(d);
+  ASSERT_EQ(an.groups.size(), 1u);
+  EXPECT_EQ(an.recs[0].carried, 2);
+  EXPECT_EQ(an.groups[0].carried, 2);
+  const std::string md = metering::summaryMarkdown(an.recs, an.groups, an.halvings);
+  EXPECT_NE(md.find("Seeds left in the rising tube"), std::string::npos) << md;
+  EXPECT_NE(md.find("seed 1: 2"), std::string::npos) << md;
+  EXPECT_NE(md.find("seed 3: 4"), std::string::npos) << md;  // shown for every pile, measured or not
+  EXPECT_EQ(md.find("seed 2: 0"), std::string::npos) << md;
+  const auto j = nlohmann::json::parse(metering::summaryJson(an.recs, an.groups, an.halvings));
+  EXPECT_EQ(j["groups"][0]["seeds_carried_by_tube"], 2);
+  EXPECT_EQ(j["groups"][0]["runs"][2]["seeds_carried_by_tube"], 4);
+  // A count that is not a number of seeds is an error naming the key.
+  c["seeds_carried_by_tube"] = -1;
+  write(d / "c.json", c);
+  try {
+    metering::readReposeRecords({d});
+    FAIL() << "expected an error";
+  } catch (const dem::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("seeds_carried_by_tube"), std::string::npos) << e.what();
+  }
   fs::remove_all(d);
 }
 
