@@ -379,6 +379,7 @@ std::string runKey(const ReposeConfig& c) {
   k["time_step"] = c.time_step ? *c.time_step : 0.0;
   if (c.adaptive_lift_step) k["lift_step"] = {"adaptive", c.lift_step_check};  // only when on, as the clump
   if (c.carried_limit != ReposeConfig{}.carried_limit) k["carried_limit"] = c.carried_limit;  // likewise
+  if (c.lift_step_factor != 1.0) k["lift_step_factor"] = c.lift_step_factor;  // likewise
   k["mu_r"] = c.mu_r ? *c.mu_r : -1.0;
   for (const auto& [a, b, mu] : c.pair_mu_r) k["pairs"].push_back({a, b, mu});
   k["skin"] = c.skin;

@@ -135,7 +135,7 @@ std::vector<LiftSpeedHalving> liftSpeedHalvings(const std::vector<ReposeRecord>&
 /// differ from the defaults only in these start their lift from the same fill
 /// as a default run with the same random seed.
 inline const std::vector<std::string>& liftPhaseKeys() {
-  static const std::vector<std::string> keys{"lift_time_step"};
+  static const std::vector<std::string> keys{"lift_time_step", "lift_step_factor"};
   return keys;
 }
 

@@ -138,6 +138,9 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   if (cfg.time_step && cfg.adaptive_lift_step)
     throw InputError("repose: --lift-step adaptive recomputes the step in the lift; it cannot be combined with --time-step");
   if (cfg.lift_step_check < 1) throw InputError("repose: the lift-step check interval must be >= 1 step");
+  positiveFinite(cfg.lift_step_factor, "--lift-step-factor");
+  if (cfg.lift_step_factor != 1.0 && cfg.adaptive_lift_step)
+    throw InputError("repose: --lift-step-factor scales the fixed lift step; it cannot be combined with --lift-step adaptive");
   const auto t_start = std::chrono::steady_clock::now();
 
   // Materials: one per seed shape (rolling friction per shape and pair).
@@ -245,9 +248,10 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
       last_insert = sim.time();
     }
   };
-  // Adaptive lift step: sampling and the time limit go by simulated time from
-  // the lift on (with a fixed step they go by step count, as before).
-  bool adaptive = false;
+  // A lift step other than the fill's (adaptive, or scaled by
+  // lift_step_factor): sampling and the time limit go by simulated time from
+  // the lift on (with the fill's step they go by step count, as before).
+  bool adaptive = false, timed = false;
   double next_sample = 0.0;
   double max_dt = 0.0;  // [s] largest step the estimate can give (the Rayleigh bound), set at the lift
   auto adaptStep = [&] {
@@ -264,7 +268,7 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
     res.lift_step_max = std::max(res.lift_step_max, est.recommended);
   };
   long lift_k = 0;
-  for (long k = 0; phase != Phase::Done && (adaptive ? sim.time() < cfg.time_limit : k < max_steps); ++k) {
+  for (long k = 0; phase != Phase::Done && (timed ? sim.time() < cfg.time_limit : k < max_steps); ++k) {
     if (phase == Phase::Fill && (k % 8) == 0) {
       insertDue();
       if (next == templates.size()) {
@@ -274,7 +278,7 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
     }
     if (adaptive && (lift_k++ % cfg.lift_step_check) == 0) adaptStep();
     sim.step();
-    if (adaptive) {
+    if (timed) {
       if (sim.time() < next_sample) continue;
       while (next_sample <= sim.time()) next_sample += cfg.sample_interval;
     } else if (k % sample_every != 0) {
@@ -320,11 +324,20 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
       sim.setWallMotion(tube_id, lift);
       res.lift_start = t;
       phase = Phase::Lift;
+      if (cfg.adaptive_lift_step || cfg.lift_step_factor != 1.0) {
+        timed = true;
+        next_sample = t + cfg.sample_interval;
+        res.lift_steps = -sim.stepCount();
+      }
       if (cfg.adaptive_lift_step) {
         adaptive = true;
-        next_sample = t + cfg.sample_interval;
         max_dt = dem::TimeStepEstimate::kRecommendedFraction * sim.estimateTimeStep(1.0).rayleigh;
-        res.lift_steps = -sim.stepCount();
+      } else if (cfg.lift_step_factor != 1.0) {
+        // Judged against the fill's impact speed: a larger step warns here
+        // although the lift's contacts are far slower (docs/theory.md).
+        const std::string note = sim.setTimeStep(cfg.lift_step_factor * dt, v_impact);
+        if (!note.empty() && !cfg.quiet) spdlog::warn("repose: lift step: {} (at the fill's impact speed)", note);
+        res.lift_step_min = res.lift_step_max = sim.timeStep();
       }
       if (!cfg.quiet) spdlog::info("repose: fill at rest at t = {:.3f} s (v_rms {:.2e} m/s), lifting at {} m/s", t, vrms, cfg.lift_speed);
     } else if (phase == Phase::Lift &&
@@ -354,13 +367,13 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
                      B.size(), vrms, inside,
                      static_cast<double>(sim.stepCount()) /
                          std::chrono::duration<double>(now - t_start).count(),
-                     adaptive ? fmt::format(", step {:.3g} s", sim.timeStep()) : std::string());
+                     timed ? fmt::format(", step {:.3g} s", sim.timeStep()) : std::string());
       }
     }
   }
   res.steps = sim.stepCount();
+  if (timed) res.lift_steps += res.steps;
   if (adaptive) {
-    res.lift_steps += res.steps;
     if (!cfg.quiet)
       spdlog::info("repose: adaptive lift step {:.3g} to {:.3g} s (the smallest at an impact speed of {:.3g} m/s), {} steps from the lift on",
                    res.lift_step_min, res.lift_step_max, res.lift_step_speed, res.lift_steps);
@@ -418,6 +431,10 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
         w->setAttribute("lift_time_step", "adaptive");
         w->setAttribute("lift_time_step_min_s", res.lift_step_min);
         w->setAttribute("lift_time_step_max_s", res.lift_step_max);
+        w->setAttribute("lift_steps", static_cast<long long>(res.lift_steps));
+      } else if (cfg.lift_step_factor != 1.0) {
+        w->setAttribute("lift_time_step", "fill step x lift_step_factor");
+        w->setAttribute("lift_step_factor", cfg.lift_step_factor);
         w->setAttribute("lift_steps", static_cast<long long>(res.lift_steps));
       }
       writeState(*w, sim, true, contacts);
@@ -543,6 +560,7 @@ std::string reposeScenario(const ReposeConfig& c) {
   k["time_step_s"] = c.time_step ? nlohmann::json(*c.time_step) : nlohmann::json("recommended");
   // Only when on, so that records made before the option keep their digest.
   if (c.adaptive_lift_step) k["lift_time_step"] = {{"adaptive_check_steps", c.lift_step_check}};
+  if (c.lift_step_factor != 1.0) k["lift_step_factor"] = c.lift_step_factor;  // likewise
   if (c.carried_limit != ReposeConfig{}.carried_limit) k["carried_limit"] = c.carried_limit;
   k["sample_interval_s"] = c.sample_interval;  // also when the lift starts and rest is checked
   k["angle"] = {{"azimuths", c.angle.azimuths},
@@ -588,6 +606,11 @@ std::string reposeJson(const ReposeConfig& cfg, const ReposeResult& r) {
                            {"min_s", r.lift_step_min},
                            {"max_s", r.lift_step_max},
                            {"speed_at_min_m_s", r.lift_step_speed},
+                           {"steps", r.lift_steps}};
+  } else if (cfg.lift_step_factor != 1.0) {
+    j["lift_time_step"] = {{"policy", "fill step x factor"},
+                           {"factor", cfg.lift_step_factor},
+                           {"step_s", r.lift_step_max},
                            {"steps", r.lift_steps}};
   }
   j["steps"] = r.steps;

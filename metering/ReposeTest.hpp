@@ -74,6 +74,12 @@ struct ReposeConfig {
   /// Not with a fixed time_step.
   bool adaptive_lift_step = false;
   int lift_step_check = 100;       ///< [steps] between re-estimates of the adaptive lift step
+  /// Fixed step from the lift on = this x the fill's step ("--lift-step-factor";
+  /// 1 = the fill's step). A factor near 1 (1.01) perturbs the lift alone, to
+  /// measure how far a pile moves for the same fill under a change too small
+  /// to matter for the contacts; larger factors test a larger fixed lift step.
+  /// Not with the adaptive lift step.
+  double lift_step_factor = 1.0;
   int threads = 0;
   /// Neighbour-list skin [m]; 0 = the solver's default (0.4 x smallest sphere radius).
   double skin = 0.0;

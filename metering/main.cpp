@@ -122,6 +122,9 @@ int main(int argc, char** argv) {
                      "step in the lift: fill (the fill's step) | adaptive (recomputed from the seeds' speeds, docs/theory.md)")
       ->check(CLI::IsMember({"fill", "adaptive"}))
       ->capture_default_str();
+  repose->add_option("--lift-step-factor", rc.lift_step_factor,
+                     "fixed step from the lift on = F x the fill's step (1.01: a perturbation of the lift alone)")
+      ->capture_default_str();
   repose->add_option("-t,--threads", rc.threads, "OpenMP threads (0 = all cores)");
   repose->add_option("--skin", rc.skin, "neighbour-list skin [m] (default 0.4 x smallest sphere radius)");
   repose->add_option("--json", json_file, "write the results as JSON");

@@ -2,6 +2,7 @@
 // docs/validation.md): the whole procedure runs, is a deterministic
 // function of (config, seed) for any thread count, and ends with the tube
 // empty and the pile at rest.
+#include "metering/ReposeSummary.hpp"
 #include "metering/ReposeTest.hpp"
 #include "metering/Version.hpp"
 #include "dem/Types.hpp"
@@ -101,6 +102,46 @@ TEST(Repose, AdaptiveLiftStepKeepsTheFillAndTakesFewerSteps) {
   EXPECT_FALSE(nlohmann::json::parse(metering::reposeJson(smallConfig(1), fixed)).contains("lift_time_step"));
   // A fixed step and the adaptive lift step exclude each other.
   cfg.time_step = 1e-6;
+  EXPECT_THROW(metering::runRepose(cfg), dem::InputError);
+}
+
+// A lift step scaled from the fill's (--lift-step-factor): the fill is
+// untouched, every lift step is F x the fill's, sampling stays on simulated
+// time, and the setting is part of the scenario (a lift-phase key).
+TEST(Repose, ScaledLiftStepKeepsTheFillAndStepsAtTheFactor) {
+  const auto fixed = metering::runRepose(smallConfig(1));
+  auto cfg = smallConfig(1);
+  cfg.lift_step_factor = 1.5;
+  const auto a = metering::runRepose(cfg);
+  EXPECT_EQ(a.lift_start, fixed.lift_start);
+  const size_t n_fill = static_cast<size_t>(
+      std::find(fixed.series.time.begin(), fixed.series.time.end(), fixed.lift_start) - fixed.series.time.begin());
+  ASSERT_LT(n_fill, fixed.series.time.size());
+  for (size_t k = 0; k <= n_fill; ++k) ASSERT_EQ(a.series.kinetic[k], fixed.series.kinetic[k]) << k;
+  EXPECT_TRUE(a.settled);
+  EXPECT_DOUBLE_EQ(a.lift_step_max, 1.5 * a.time_step);
+  EXPECT_DOUBLE_EQ(a.lift_step_min, 1.5 * a.time_step);
+  // Steps from the lift on cover the simulated lift time at 1.5 x the step:
+  // (t_end - t_lift) / (1.5 dt) within one sample interval of steps.
+  const double lift_time = a.series.time.back() - a.lift_start;
+  EXPECT_NEAR(static_cast<double>(a.lift_steps), lift_time / (1.5 * a.time_step),
+              cfg.sample_interval / (1.5 * a.time_step) + 1.0);
+  EXPECT_EQ(a.steps - a.lift_steps, std::lround(a.lift_start / a.time_step)) << "steps up to the lift: the fill's";
+  for (size_t k = n_fill + 1; k + 1 < a.series.time.size(); ++k)
+    ASSERT_NEAR(a.series.time[k + 1] - a.series.time[k], cfg.sample_interval, 1.5 * a.time_step) << k;
+  const auto j = nlohmann::json::parse(metering::reposeJson(cfg, a));
+  ASSERT_TRUE(j.contains("lift_time_step"));
+  EXPECT_EQ(j["lift_time_step"]["factor"].get<double>(), 1.5);
+  EXPECT_EQ(j["lift_time_step"]["steps"].get<long>(), a.lift_steps);
+  EXPECT_EQ(j["scenario"]["lift_step_factor"].get<double>(), 1.5);
+  EXPECT_NE(metering::reposeScenarioDigest(cfg), metering::reposeScenarioDigest(smallConfig(1)));
+  EXPECT_NE(std::find(metering::liftPhaseKeys().begin(), metering::liftPhaseKeys().end(), "lift_step_factor"),
+            metering::liftPhaseKeys().end());
+  // Not with the adaptive step; a factor must be a positive number.
+  cfg.adaptive_lift_step = true;
+  EXPECT_THROW(metering::runRepose(cfg), dem::InputError);
+  cfg.adaptive_lift_step = false;
+  cfg.lift_step_factor = 0.0;
   EXPECT_THROW(metering::runRepose(cfg), dem::InputError);
 }
 
