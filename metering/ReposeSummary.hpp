@@ -45,7 +45,7 @@ struct ReposeRecord {
   /// up, not part of the pile and its angle); 0 for records before the key.
   int carried = 0;
   long steps = 0;
-  /// Steps from the lift on (`lift_time_step.steps`, adaptive runs only).
+  /// Steps from the lift on (`lift_time_step.steps`: runs with the adaptive or a scaled lift step).
   std::optional<long> lift_steps;
   /// When the lift started [s] (`lift_start_s`): equal in runs of one fill.
   std::optional<double> lift_start_s;

@@ -198,6 +198,12 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
     if (cfg.time_step && *cfg.time_step > est.critical)
       throw InputError("repose: time step " + std::to_string(*cfg.time_step) + " s exceeds the stability limit " +
                        std::to_string(est.critical) + " s");
+    // Checked here, not after the fill: a lift step above the stability
+    // limit would otherwise end the run once the fill is done.
+    if (cfg.lift_step_factor * dt > est.critical)
+      throw InputError(fmt::format("repose: --lift-step-factor {}: a lift step of {:.4g} s exceeds the stability limit "
+                                   "{:.4g} s (at most {:.3g} x the fill's step {:.4g} s)",
+                                   cfg.lift_step_factor, cfg.lift_step_factor * dt, est.critical, est.critical / dt, dt));
     if (cfg.time_step && *cfg.time_step > est.recommended && !cfg.quiet)
       spdlog::warn("repose: time step {} s is above the recommended {} s", *cfg.time_step, est.recommended);
     if (!cfg.quiet) spdlog::info("repose: {}", est.describe());
@@ -393,10 +399,13 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
     const auto& B = sim.bodies();
     const auto& S = sim.spheres();
     const double tube_bottom = lift.displacement(sim.time()).z();
+    // Before the lift every seed is in the tube (no pile, none carried); after
+    // it, seeds still in the tube were carried up and are not in the pile.
+    const bool lifted = res.lift_start > 0.0;
     for (size_t b = 0; b < B.size(); ++b) {
       if (inTube(B.x[b], cfg.tube_inner_radius, tube_bottom)) {
-        res.radial_distance.push_back(std::numeric_limits<double>::quiet_NaN());  // not in the pile
-        if (res.fill_error.empty()) ++res.carried;
+        res.radial_distance.push_back(lifted ? std::numeric_limits<double>::quiet_NaN() : B.x[b].head<2>().norm());
+        if (lifted) ++res.carried;
         continue;
       }
       res.radial_distance.push_back(B.x[b].head<2>().norm());
@@ -426,7 +435,7 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
       w->setAttribute("shape", cfg.shape);
       w->setAttribute("seed", static_cast<long long>(cfg.seed));
       w->setAttribute("lift_speed_m_s", cfg.lift_speed);
-      w->setAttribute("time_step_s", dt);  // of the fill (and of the whole run without the adaptive lift step)
+      w->setAttribute("time_step_s", dt);  // of the fill (and of the whole run with the fill's step in the lift)
       if (cfg.adaptive_lift_step) {
         w->setAttribute("lift_time_step", "adaptive");
         w->setAttribute("lift_time_step_min_s", res.lift_step_min);

@@ -75,10 +75,14 @@ struct ReposeConfig {
   bool adaptive_lift_step = false;
   int lift_step_check = 100;       ///< [steps] between re-estimates of the adaptive lift step
   /// Fixed step from the lift on = this x the fill's step ("--lift-step-factor";
-  /// 1 = the fill's step). A factor near 1 (1.01) perturbs the lift alone, to
+  /// 1 = the fill's step). A factor near 1 (0.99) perturbs the lift alone, to
   /// measure how far a pile moves for the same fill under a change too small
   /// to matter for the contacts; larger factors test a larger fixed lift step.
-  /// Not with the adaptive lift step.
+  /// Not with the adaptive lift step; F x the fill's step must stay below the
+  /// stability limit of the fill's probe (about 4 x, checked before the fill).
+  /// Sampling, the end of the lift and the rest check then go by simulated
+  /// time from the lift on, so they fall at slightly other instants than with
+  /// the fill's step (part of the perturbation).
   double lift_step_factor = 1.0;
   int threads = 0;
   /// Neighbour-list skin [m]; 0 = the solver's default (0.4 x smallest sphere radius).
@@ -122,8 +126,9 @@ struct ReposeResult {
   int seeds = 0;
   int spheres = 0;
   std::vector<std::string> shapes;  ///< per seed
-  /// [m] per seed, from the axis at the end; NaN for a seed left in the tube
-  /// (carried up, not part of the pile: left out of the radial statistics).
+  /// [m] per seed, from the axis at the end; NaN for a seed left in the lifted
+  /// tube (carried up, not part of the pile: left out of the radial
+  /// statistics). A run that never lifted gives the column's distances.
   std::vector<double> radial_distance;
   /// Seed-seed rolling friction actually used, per shape pair (after --mu-r and
   /// pair overrides), so that a run record says which sweep point it is.

@@ -123,7 +123,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"fill", "adaptive"}))
       ->capture_default_str();
   repose->add_option("--lift-step-factor", rc.lift_step_factor,
-                     "fixed step from the lift on = F x the fill's step (1.01: a perturbation of the lift alone)")
+                     "fixed step from the lift on = F x the fill's step (0.99: a perturbation of the lift alone)")
       ->capture_default_str();
   repose->add_option("-t,--threads", rc.threads, "OpenMP threads (0 = all cores)");
   repose->add_option("--skin", rc.skin, "neighbour-list skin [m] (default 0.4 x smallest sphere radius)");

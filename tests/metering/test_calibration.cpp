@@ -246,9 +246,18 @@ TEST(Calibration, ResumesFromTheRunsFolderAndReportsAMissingFit) {
   const auto g = metering::runCalibration(c);
   for (const auto& r : g.runs) EXPECT_FALSE(r.reused);
   EXPECT_EQ(nlohmann::json::parse(metering::calibrationJson(c, g))["lift_time_step"], "adaptive");
+  // Lift-phase settings that keep the fill: each must be part of the run key.
+  // The runs folder holds the default runs again first (run file names carry
+  // only the pair, mu_r and seed), so a reuse would be of those.
   c.base.adaptive_lift_step = false;
+  metering::runCalibration(c);
   c.base.carried_limit = 0;  // another end-of-lift rule: nothing may be reused
   for (const auto& r : metering::runCalibration(c).runs) EXPECT_FALSE(r.reused);
+  c.base.carried_limit = metering::ReposeConfig{}.carried_limit;
+  metering::runCalibration(c);
+  c.base.lift_step_factor = 0.99;  // another lift step
+  for (const auto& r : metering::runCalibration(c).runs) EXPECT_FALSE(r.reused);
+  c.base.lift_step_factor = 1.0;
   c.mu_r = {0.1, 0.1};
   EXPECT_THROW(metering::runCalibration(c), dem::InputError);
   std::filesystem::remove_all(d);

@@ -15,6 +15,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -39,6 +40,11 @@ metering::ReposeConfig smallConfig(int threads) {
   return c;
 }
 
+/// Bitwise equality of two vectors of doubles (NaN entries included, which == would fail).
+bool bitwiseEqual(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
+}
+
 }  // namespace
 
 TEST(Repose, SmallRunIsDeterministicAcrossThreadsAndEndsAtRest) {
@@ -53,7 +59,7 @@ TEST(Repose, SmallRunIsDeterministicAcrossThreadsAndEndsAtRest) {
   EXPECT_GT(a.settle_time, a.lift_start);
   // Potential energy drops from the fill to the pile.
   EXPECT_LT(a.series.potential.back(), a.series.potential[a.series.potential.size() / 4]);
-  EXPECT_EQ(a.radial_distance, b.radial_distance);  // bitwise identical final state
+  EXPECT_TRUE(bitwiseEqual(a.radial_distance, b.radial_distance));  // bitwise identical final state
   EXPECT_EQ(a.angle_error, b.angle_error);
   EXPECT_EQ(a.angle.angle_deg, b.angle.angle_deg);
   const auto j = nlohmann::json::parse(metering::reposeJson(smallConfig(1), a));
@@ -92,7 +98,7 @@ TEST(Repose, AdaptiveLiftStepKeepsTheFillAndTakesFewerSteps) {
   EXPECT_GT(a.lift_steps, 0);
   EXPECT_LT(a.lift_steps, a.steps);
   EXPECT_EQ(a.steps, b.steps);
-  EXPECT_EQ(a.radial_distance, b.radial_distance);
+  EXPECT_TRUE(bitwiseEqual(a.radial_distance, b.radial_distance));
   // Samples stay sample_interval apart in simulated time after the lift too.
   for (size_t k = n_fill + 1; k + 1 < a.series.time.size(); ++k)
     ASSERT_NEAR(a.series.time[k + 1] - a.series.time[k], cfg.sample_interval, a.lift_step_max) << k;
@@ -143,6 +149,16 @@ TEST(Repose, ScaledLiftStepKeepsTheFillAndStepsAtTheFactor) {
   cfg.adaptive_lift_step = false;
   cfg.lift_step_factor = 0.0;
   EXPECT_THROW(metering::runRepose(cfg), dem::InputError);
+  // Above the stability limit (the fill's step is 0.25 x it): refused before
+  // the fill, with the limit in the message.
+  cfg.lift_step_factor = 4.5;
+  cfg.time_limit = 1e-9;  // if the check came after the fill, this would end the run without an error
+  try {
+    metering::runRepose(cfg);
+    FAIL() << "expected an error";
+  } catch (const dem::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("stability limit"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Repose, RadialProfileCountsEachShapeInItsRing) {

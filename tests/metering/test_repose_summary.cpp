@@ -430,6 +430,24 @@ TEST(ReposeSummary, LiftPhaseSettingsAreComparedOnTheSameFills) {
   EXPECT_EQ(x.recs[c3[0].pairs[0].first].seed, 1u);
   EXPECT_FALSE(c3[0].wall_ratio.has_value());
   EXPECT_FALSE(c3[0].change_sd_deg.has_value());
+
+  // A scaled lift step (--lift-step-factor) is a lift-phase setting of its
+  // own: compared with the same default runs, separately from the adaptive ones.
+  metering::ReposeConfig scaled;
+  scaled.lift_step_factor = 0.99;
+  auto s3 = rec(3, 0.005, 29.5, &scaled, 4030);
+  s3["lift_time_step"] = {{"policy", "fill step x factor"}, {"factor", 0.99}, {"steps", 3030}};
+  write(d / "s3.json", s3);
+  x = analyse(d);
+  const auto c4 = metering::liftPhaseComparisons(x.recs, x.groups);
+  ASSERT_EQ(c4.size(), 2u);
+  const auto& sc = c4[0].keys == std::vector<std::string>{"lift_step_factor"} ? c4[0] : c4[1];
+  ASSERT_EQ(sc.keys, std::vector<std::string>{"lift_step_factor"});
+  ASSERT_EQ(sc.pairs.size(), 1u);
+  EXPECT_EQ(x.recs[sc.pairs[0].second].seed, 3u);
+  EXPECT_NEAR(sc.mean_change_deg, -0.5, 1e-12);
+  ASSERT_TRUE(sc.lift_step_ratio);
+  EXPECT_NEAR(*sc.lift_step_ratio, 3000.0 / 3030.0, 1e-12);
   fs::remove_all(d);
 }
 
