@@ -20,6 +20,7 @@
 #include "dem/Types.hpp"
 #include "dem/Wall.hpp"
 
+#include <iosfwd>
 #include <memory>
 #include <vector>
 
@@ -138,6 +139,19 @@ class Simulation {
   /// Deterministic 64-bit hash of the full body state (positions, velocities,
   /// orientations, angular momenta), for determinism tests.
   uint64_t stateHash() const;
+
+  /// Checkpoint of the evolving state: time, step count, step size, body
+  /// positions, velocities, orientations and angular momenta, sphere
+  /// positions and the contact history (sphere pairs and wall contacts).
+  /// Binary, for this build only (a restart file, not an archive).
+  void saveState(std::ostream& out) const;
+  /// Restores saveState's state into a simulation set up the same way (the
+  /// same templates, bodies in the same order, walls and materials; wall
+  /// motions are the caller's). Throws InputError on a mismatch or a short
+  /// read. The neighbour list is rebuilt at the next step with the history
+  /// carried over; results do not depend on when it was built, so the run
+  /// continues bitwise as if it had not stopped (tested).
+  void loadState(std::istream& in);
 
  private:
   struct Impl;

@@ -8,6 +8,8 @@
 
 #include <algorithm>
 #include <random>
+#include <sstream>
+#include <string>
 
 using namespace seeddem;
 using seeddem::test::Vec3;
@@ -193,4 +195,58 @@ TEST(Determinism, SameInputSameStateAndHashSeesChanges) {
   EXPECT_EQ(a.stateHash(), b.stateHash());
   b.setBodyVelocity(3, b.bodies().v[3] + Vec3(1e-12, 0, 0), b.bodies().omega[3]);
   EXPECT_NE(a.stateHash(), b.stateHash());
+}
+
+// A checkpoint (Simulation::saveState) restored into a freshly set-up
+// simulation continues bitwise as the run that never stopped, although the
+// restored run rebuilds its neighbour list at another step than the original
+// (and with another thread count).
+TEST(Determinism, ARunSavedAndRestoredContinuesBitwise) {
+  auto whole = settlingPile(2);
+  whole.run(10000);
+  auto first = settlingPile(2);
+  first.run(7000);
+  ASSERT_GT(first.activeContactCount(), 20u) << "contacts with history at the save point";
+  std::stringstream state;
+  first.saveState(state);
+  auto resumed = settlingPile(1);
+  resumed.loadState(state);
+  EXPECT_EQ(resumed.stepCount(), 7000);
+  EXPECT_EQ(resumed.time(), first.time());
+  EXPECT_EQ(resumed.stateHash(), first.stateHash());
+  resumed.run(3000);
+  EXPECT_EQ(resumed.stateHash(), whole.stateHash());
+
+  // The same with clumps on the turning floor (wall contacts without candidate lists).
+  auto whole_c = clumpsOnTurningFloor(2);
+  whole_c.run(4000);
+  auto first_c = clumpsOnTurningFloor(2);
+  first_c.run(2000);
+  std::stringstream state_c;
+  first_c.saveState(state_c);
+  auto resumed_c = clumpsOnTurningFloor(2);
+  resumed_c.loadState(state_c);
+  resumed_c.run(2000);
+  EXPECT_EQ(resumed_c.stateHash(), whole_c.stateHash());
+
+  std::stringstream again;
+  first.saveState(again);
+  std::string bytes = again.str();
+  auto fresh = settlingPile(1);
+  fresh.run(7000);  // same input, same history: the same bytes
+  std::stringstream fresh_state;
+  fresh.saveState(fresh_state);
+  EXPECT_EQ(fresh_state.str(), bytes) << "two runs of the same input save the same bytes";
+
+  // A state of another simulation is refused with the counts named.
+  auto other = clumpsOnTurningFloor(1);
+  std::stringstream s2(bytes);
+  try {
+    other.loadState(s2);
+    FAIL() << "expected an error";
+  } catch (const dem::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bodies"), std::string::npos) << e.what();
+  }
+  std::stringstream cut(bytes.substr(0, bytes.size() / 2));
+  EXPECT_THROW(settlingPile(1).loadState(cut), dem::InputError);
 }
