@@ -1,5 +1,6 @@
 #include "dem/Simulation.hpp"
 
+#include "dem/BinaryIO.hpp"
 #include "dem/ContactKernels.hpp"
 
 #include <omp.h>
@@ -763,94 +764,76 @@ size_t Simulation::activeContactCount() const { return impl_->active_contacts; }
 
 namespace {
 
-// Raw binary I/O of plain values and vectors of them (checkpoints). Eigen's
-// fixed-size types declare copy constructors, so they are not "trivially
-// copyable" by the trait, but they are standard-layout arrays of doubles
-// without resources: byte copies are exact.
-template <class T>
-constexpr bool kPlainBytes =
-    std::is_trivially_copyable_v<T> || (std::is_standard_layout_v<T> && std::is_trivially_destructible_v<T>);
-template <class T>
-void putRaw(std::ostream& o, const T& v) {
-  static_assert(kPlainBytes<T>);
-  o.write(reinterpret_cast<const char*>(&v), sizeof(T));
-}
-template <class T>
-void putVec(std::ostream& o, const std::vector<T>& v) {
-  static_assert(kPlainBytes<T>);
-  putRaw(o, static_cast<uint64_t>(v.size()));
-  if (!v.empty()) o.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
-}
-template <class T>
-void getRaw(std::istream& in, T& v, const char* what) {
-  static_assert(kPlainBytes<T>);
-  if (!in.read(reinterpret_cast<char*>(&v), sizeof(T)))
-    throw InputError(std::string("simulation state: file ends in ") + what);
-}
-template <class T>
-void getVec(std::istream& in, std::vector<T>& v, const char* what, uint64_t max_size) {
-  uint64_t n = 0;
-  getRaw(in, n, what);
-  if (n > max_size) throw InputError(std::string("simulation state: implausible size of ") + what);
-  v.resize(static_cast<size_t>(n));
-  if (n && !in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T))))
-    throw InputError(std::string("simulation state: file ends in ") + what);
-}
-
 constexpr uint64_t kStateMagic = 0x3174617453444553ULL;  // "SEDStat1" (little-endian)
 
 }  // namespace
 
 void Simulation::saveState(std::ostream& out) const {
   const Impl& im = *impl_;
-  putRaw(out, kStateMagic);
-  putRaw(out, static_cast<uint64_t>(bodies_.size()));
-  putRaw(out, static_cast<uint64_t>(spheres_.size()));
-  putRaw(out, static_cast<uint64_t>(walls_.size()));
-  putRaw(out, time_);
-  putRaw(out, steps_);
-  putRaw(out, dt_);
-  putRaw(out, rebuilds_);
-  putVec(out, bodies_.x);
-  putVec(out, bodies_.v);
-  putVec(out, bodies_.omega);
-  putVec(out, bodies_.L);
-  putVec(out, bodies_.q);
-  putVec(out, spheres_.x);
-  putVec(out, im.R);
+  bin::put(out, kStateMagic);
+  bin::put(out, static_cast<uint64_t>(bodies_.size()));
+  bin::put(out, static_cast<uint64_t>(spheres_.size()));
+  bin::put(out, static_cast<uint64_t>(walls_.size()));
+  bin::put(out, time_);
+  bin::put(out, steps_);
+  bin::put(out, dt_);
+  bin::put(out, rebuilds_);
+  bin::put(out, im.skin);
+  bin::putVec(out, bodies_.x);
+  bin::putVec(out, bodies_.v);
+  bin::putVec(out, bodies_.omega);
+  bin::putVec(out, bodies_.L);
+  bin::putVec(out, bodies_.q);
+  bin::putVec(out, spheres_.x);
+  bin::putVec(out, im.R);
   // Contact history: the pairs of the list with their history and touching
   // flags, and the wall contacts of the last step per block.
-  putVec(out, im.pairs);
-  putVec(out, im.pair_history);
-  putVec(out, im.pair_active);
-  putRaw(out, static_cast<uint64_t>(im.wall_blocks.size()));
+  bin::putVec(out, im.pairs);
+  bin::putVec(out, im.pair_history);
+  bin::putVec(out, im.pair_active);
+  bin::put(out, static_cast<uint64_t>(im.wall_blocks.size()));
   for (const auto& blk : im.wall_blocks) {
-    putVec(out, blk.contacts);
-    putVec(out, blk.history);
+    bin::putVec(out, blk.contacts);
+    bin::putVec(out, blk.history);
   }
   if (!out) throw InputError("simulation state: write failed");
 }
 
 void Simulation::loadState(std::istream& in) {
   Impl& im = *impl_;
+  auto get = [&](auto& v, const char* what) {
+    try {
+      bin::get(in, v, what);
+    } catch (const InputError& e) {
+      throw InputError(std::string("simulation state: ") + e.what());
+    }
+  };
+  auto getVec = [&](auto& v, const char* what, uint64_t max_size) {
+    try {
+      bin::getVec(in, v, what, max_size);
+    } catch (const InputError& e) {
+      throw InputError(std::string("simulation state: ") + e.what());
+    }
+  };
   uint64_t magic = 0, nb = 0, ns = 0, nw = 0;
-  getRaw(in, magic, "the header");
+  get(magic, "the header");
   if (magic != kStateMagic) throw InputError("simulation state: not a seeddem simulation state");
-  getRaw(in, nb, "the header");
-  getRaw(in, ns, "the header");
-  getRaw(in, nw, "the header");
+  get(nb, "the header");
+  get(ns, "the header");
+  get(nw, "the header");
   if (nb != bodies_.size() || ns != spheres_.size() || nw != walls_.size()) {
     std::ostringstream m;
     m << "simulation state: saved with " << nb << " bodies, " << ns << " spheres and " << nw
       << " walls; this simulation has " << bodies_.size() << ", " << spheres_.size() << " and " << walls_.size();
     throw InputError(m.str());
   }
-  getRaw(in, time_, "the clock");
-  getRaw(in, steps_, "the clock");
-  getRaw(in, dt_, "the clock");
-  getRaw(in, rebuilds_, "the clock");
+  get(time_, "the clock");
+  get(steps_, "the clock");
+  get(dt_, "the clock");
+  get(rebuilds_, "the clock");
+  get(im.skin, "the clock");
   auto exact = [&](auto& v, const char* what, uint64_t n) {
-    getVec(in, v, what, n);
+    getVec(v, what, n);
     if (v.size() != n) throw InputError(std::string("simulation state: wrong number of ") + what);
   };
   exact(bodies_.x, "body positions", nb);
@@ -861,7 +844,7 @@ void Simulation::loadState(std::istream& in) {
   exact(spheres_.x, "sphere positions", ns);
   exact(im.R, "rotations", nb);
   const uint64_t max_pairs = ns * 64 + 1024;
-  getVec(in, im.pairs, "the pair list", max_pairs);
+  getVec(im.pairs, "the pair list", max_pairs);
   exact(im.pair_history, "pair histories", im.pairs.size());
   exact(im.pair_active, "pair flags", im.pairs.size());
   for (const auto& p : im.pairs)
@@ -870,11 +853,11 @@ void Simulation::loadState(std::istream& in) {
   if (!std::is_sorted(im.pairs.begin(), im.pairs.end()))
     throw InputError("simulation state: the pair list is not sorted");
   uint64_t nblk = 0;
-  getRaw(in, nblk, "the wall contacts");
+  get(nblk, "the wall contacts");
   if (nblk > ns / kWallBlock + 1) throw InputError("simulation state: implausible number of wall-contact blocks");
   im.wall_blocks.assign(static_cast<size_t>(nblk), {});
   for (auto& blk : im.wall_blocks) {
-    getVec(in, blk.contacts, "the wall contacts", ns * 64 + 1024);
+    getVec(blk.contacts, "the wall contacts", ns * 64 + 1024);
     exact(blk.history, "wall-contact histories", blk.contacts.size());
     for (const auto& c : blk.contacts)
       if (c.sphere < 0 || static_cast<uint64_t>(c.sphere) >= ns || c.wall < 0 || static_cast<uint64_t>(c.wall) >= nw)

@@ -358,42 +358,6 @@ ReposeConfig calibrationRunConfig(const CalibrationConfig& cfg, double mu_r, std
 
 namespace {
 
-/// Everything that decides a run's result, as text: a cached run is reused
-/// only if this matches exactly (the parameter file by content).
-std::string runKey(const ReposeConfig& c) {
-  nlohmann::json k;
-  k["shape"] = c.shape;
-  k["mix_ratio"] = c.mix_ratio;
-  k["seeds"] = c.seeds;
-  k["seed"] = c.seed;
-  k["lift_speed"] = c.lift_speed;
-  k["fill"] = {c.fill_bottom, c.fill_top, c.rate, c.insert_speed};
-  k["rest_speed"] = c.rest_speed;
-  k["settle_limit"] = c.settle_limit;
-  k["clearance"] = c.clearance;
-  k["time_limit"] = c.time_limit;
-  k["stiffness_scale"] = c.stiffness_scale;
-  // Only when not the default, so keys of runs made before the option stay valid.
-  if (const auto clump = effectiveClump(c); clump != dem::ClumpResolution{})
-    k["clump"] = {clump.row_spacing, clump.extra_rows};
-  k["time_step"] = c.time_step ? *c.time_step : 0.0;
-  if (c.adaptive_lift_step) k["lift_step"] = {"adaptive", c.lift_step_check};  // only when on, as the clump
-  if (c.carried_limit != ReposeConfig{}.carried_limit) k["carried_limit"] = c.carried_limit;  // likewise
-  if (c.lift_step_factor != 1.0) k["lift_step_factor"] = c.lift_step_factor;  // likewise
-  k["mu_r"] = c.mu_r ? *c.mu_r : -1.0;
-  for (const auto& [a, b, mu] : c.pair_mu_r) k["pairs"].push_back({a, b, mu});
-  k["skin"] = c.skin;
-  k["sample_interval"] = c.sample_interval;
-  k["angle"] = {c.angle.azimuths, c.angle.pixel, c.angle.band_low, c.angle.band_high, c.angle.min_points,
-                c.angle.min_height_diameters};
-  // Input files by content (FNV-1a 64 of the bytes).
-  const auto src = std::filesystem::path(SEEDDEM_SOURCE_DIR);
-  k["params"] = fileDigest(c.params.empty() ? src / "metering/params/paper.toml" : c.params);
-  k["cylinder"] = fileDigest(c.cylinder.empty() ? src / "meshes/repose/cylinder.stl" : c.cylinder);
-  k["tube_inner_radius"] = c.tube_inner_radius;
-  return k.dump();
-}
-
 std::string runFileName(const CalibrationConfig& cfg, double mu_r, std::uint64_t seed) {
   const auto [a, b] = calibratedPair(cfg);
   char buf[160];
@@ -492,7 +456,7 @@ CalibrationResult runCalibration(const CalibrationConfig& cfg,
       run.mu_r = jb.mu;
       run.seed = jb.seed;
       try {
-        const std::string key = runKey(rc);
+        const std::string key = reposeRunKey(rc);
         const auto file = cfg.runs_dir.empty() ? std::filesystem::path() : cfg.runs_dir / runFileName(cfg, jb.mu, jb.seed);
         bool have = false;
         if (!file.empty() && std::filesystem::exists(file)) {
@@ -769,7 +733,7 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
       const std::uint64_t seed = j["seed"].get<std::uint64_t>();
       if (j.contains("run_key")) {
         // A calibration's own record: its key must be this calibration's.
-        if (!j["run_key"].is_string() || j["run_key"].get<std::string>() != runKey(calibrationRunConfig(cfg, *mu, seed)))
+        if (!j["run_key"].is_string() || j["run_key"].get<std::string>() != reposeRunKey(calibrationRunConfig(cfg, *mu, seed)))
           throw OtherTest(where + "made by a calibration with other settings (its run_key differs: parameter file, "
                                    "tube, fill, time limit, ...); give the same options or leave the file out");
       }

@@ -1,5 +1,6 @@
 #include "metering/ReposeTest.hpp"
 
+#include "dem/BinaryIO.hpp"
 #include "dem/Inserter.hpp"
 #include "dem/PlaneWall.hpp"
 #include "dem/Random.hpp"
@@ -15,15 +16,20 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <limits>
 #include <numeric>
 
 namespace seeddem::metering {
 namespace {
+
+/// First string of a repose restart file (--checkpoint).
+const std::string kCheckpointMagic = "seeddem repose checkpoint 1";
 
 using dem::InputError;
 using dem::Vec3;
@@ -141,6 +147,11 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   positiveFinite(cfg.lift_step_factor, "--lift-step-factor");
   if (cfg.lift_step_factor != 1.0 && cfg.adaptive_lift_step)
     throw InputError("repose: --lift-step-factor scales the fixed lift step; it cannot be combined with --lift-step adaptive");
+  if (!cfg.checkpoint.empty()) positiveFinite(cfg.checkpoint_every, "--checkpoint-every [s]");
+  if ((cfg.stop_at || cfg.wall_limit != 0.0) && cfg.checkpoint.empty())
+    throw InputError("repose: stopping early (--stop-at, --wall-limit) needs --checkpoint FILE to continue from");
+  if (cfg.stop_at) positiveFinite(*cfg.stop_at, "--stop-at [s]");
+  if (!(cfg.wall_limit >= 0.0) || !std::isfinite(cfg.wall_limit)) throw InputError("repose: --wall-limit must be >= 0 s");
   const auto t_start = std::chrono::steady_clock::now();
 
   // Materials: one per seed shape (rolling friction per shape and pair).
@@ -274,7 +285,105 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
     res.lift_step_max = std::max(res.lift_step_max, est.recommended);
   };
   long lift_k = 0;
-  for (long k = 0; phase != Phase::Done && (timed ? sim.time() < cfg.time_limit : k < max_steps); ++k) {
+  // Restart files: the loop's own state (every variable above that the loop
+  // changes), the time series and the solver's state (Simulation::saveState).
+  double wall_before = 0.0;  // [s] wall time of the run before a resume
+  long steps_at_start = 0;   // for the progress rate
+  double next_checkpoint = cfg.checkpoint_every;
+  auto loopState = [&](auto&& f) {
+    f(phase);
+    f(next);
+    f(last_insert);
+    f(held_since);
+    f(place_rng);
+    f(lift);
+    f(adaptive);
+    f(timed);
+    f(next_sample);
+    f(max_dt);
+    f(lift_k);
+    f(next_checkpoint);
+    f(res.fill_end);
+    f(res.lift_start);
+    f(res.lift_steps);
+    f(res.lift_step_min);
+    f(res.lift_step_max);
+    f(res.lift_step_speed);
+  };
+  auto seriesVectors = [&](auto&& f, auto&& fi) {
+    f(res.series.time);
+    f(res.series.kinetic);
+    f(res.series.potential);
+    f(res.series.mean_speed);
+    fi(res.series.inside);
+    fi(res.series.inserted);
+  };
+  const std::string run_key = reposeRunKey(cfg);
+  auto writeCheckpoint = [&] {
+    const std::filesystem::path file(cfg.checkpoint), tmp = file.string() + ".tmp";
+    {
+      std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
+      if (!o) throw InputError(cfg.checkpoint + ": cannot write the checkpoint");
+      dem::bin::putString(o, kCheckpointMagic);
+      dem::bin::putString(o, codeVersion());
+      dem::bin::putString(o, run_key);
+      const double wall = wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+      dem::bin::put(o, wall);
+      loopState([&](const auto& v) { dem::bin::put(o, v); });
+      seriesVectors([&](const auto& v) { dem::bin::putVec(o, v); }, [&](const auto& v) { dem::bin::putVec(o, v); });
+      sim.saveState(o);
+      o.flush();
+      if (!o) throw InputError(cfg.checkpoint + ": writing the checkpoint failed (disk full?)");
+    }
+    std::error_code ec;
+    std::filesystem::rename(tmp, file, ec);
+    if (ec) throw InputError(cfg.checkpoint + ": cannot replace the checkpoint: " + ec.message());
+  };
+  if (!cfg.resume.empty()) {
+    std::ifstream in(cfg.resume, std::ios::binary);
+    if (!in) throw InputError(cfg.resume + ": cannot read the checkpoint: " + std::strerror(errno));
+    const std::string where = cfg.resume + ": ";
+    try {
+      if (dem::bin::getString(in, "the header", 64) != kCheckpointMagic)
+        throw InputError("not a seeddem repose checkpoint");
+      const std::string version = dem::bin::getString(in, "the header", 4096);
+      if (version != codeVersion())
+        throw InputError("written by seeddem " + version + ", this is " + codeVersion() +
+                         ": a checkpoint continues only with the build that wrote it");
+      const std::string key = dem::bin::getString(in, "the run settings");
+      if (key != run_key) {
+        const auto a = nlohmann::json::parse(key, nullptr, false), b = nlohmann::json::parse(run_key);
+        std::string diff;
+        if (a.is_object())
+          for (const auto& [name, value] : b.items())
+            if (!a.contains(name) || a[name] != value) diff += (diff.empty() ? "" : ", ") + name;
+        throw InputError("written by a run with other settings (" + (diff.empty() ? std::string("keys differ") : diff) +
+                         "): resume with the options of that run");
+      }
+      dem::bin::get(in, wall_before, "the wall time");
+      loopState([&](auto& v) { dem::bin::get(in, v, "the loop state"); });
+      const std::uint64_t max_samples = static_cast<std::uint64_t>(cfg.time_limit / cfg.sample_interval) + 16;
+      seriesVectors([&](auto& v) { dem::bin::getVec(in, v, "the time series", max_samples); },
+                    [&](auto& v) { dem::bin::getVec(in, v, "the time series", max_samples); });
+      if (next > templates.size()) throw InputError("more seeds generated than the run has");
+      // The seeds generated so far, in generation order (their state is overwritten next).
+      for (size_t b = 0; b < next; ++b) {
+        dem::BodyInit bi;
+        bi.template_id = templates[b];
+        bi.material = materials[b];
+        sim.addBody(bi);
+      }
+      sim.loadState(in);
+    } catch (const InputError& e) {
+      throw InputError(where + e.what());
+    }
+    if (phase == Phase::Lift || phase == Phase::Rest) sim.setWallMotion(tube_id, lift);
+    steps_at_start = sim.stepCount();
+    if (!cfg.quiet)
+      spdlog::info("repose: resumed from {} at t = {:.3f} s ({} steps, {} seeds)", cfg.resume, sim.time(),
+                   sim.stepCount(), next);
+  }
+  for (long k = sim.stepCount(); phase != Phase::Done && (timed ? sim.time() < cfg.time_limit : k < max_steps); ++k) {
     if (phase == Phase::Fill && (k % 8) == 0) {
       insertDue();
       if (next == templates.size()) {
@@ -371,11 +480,32 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
         last_log = now;
         spdlog::info("repose: t = {:.3f} s, {} seeds, v_rms {:.2e} m/s, {} inside the tube, {:.0f} steps/s{}", t,
                      B.size(), vrms, inside,
-                     static_cast<double>(sim.stepCount()) /
+                     static_cast<double>(sim.stepCount() - steps_at_start) /
                          std::chrono::duration<double>(now - t_start).count(),
                      timed ? fmt::format(", step {:.3g} s", sim.timeStep()) : std::string());
       }
     }
+    if (!cfg.checkpoint.empty() && phase != Phase::Done) {
+      const bool stop =
+          (cfg.stop_at && t >= *cfg.stop_at) ||
+          (cfg.wall_limit > 0.0 &&
+           std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count() >= cfg.wall_limit);
+      if (stop || t >= next_checkpoint) {
+        while (next_checkpoint <= t) next_checkpoint += cfg.checkpoint_every;
+        writeCheckpoint();
+      }
+      if (stop) {
+        res.stopped = true;
+        break;
+      }
+    }
+  }
+  if (res.stopped) {
+    res.steps = sim.stepCount();
+    res.wall_time = wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    res.angle_error = fmt::format("stopped at t = {:.3f} s with a checkpoint in {}", sim.time(), cfg.checkpoint);
+    if (!cfg.quiet) spdlog::info("repose: {}", res.angle_error);
+    return res;
   }
   res.steps = sim.stepCount();
   if (timed) res.lift_steps += res.steps;
@@ -425,7 +555,7 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
       if (!cfg.quiet) spdlog::warn("repose: angle not measurable: {}", e.what());
     }
   }
-  res.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  res.wall_time = wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
 
   if (!cfg.output.empty()) {
     {
@@ -578,6 +708,40 @@ std::string reposeScenario(const ReposeConfig& c) {
                 {"min_points", c.angle.min_points},
                 {"min_height_diameters", c.angle.min_height_diameters}};
   return k.dump();  // keys sorted: canonical
+}
+
+std::string reposeRunKey(const ReposeConfig& c) {
+  nlohmann::json k;
+  k["shape"] = c.shape;
+  k["mix_ratio"] = c.mix_ratio;
+  k["seeds"] = c.seeds;
+  k["seed"] = c.seed;
+  k["lift_speed"] = c.lift_speed;
+  k["fill"] = {c.fill_bottom, c.fill_top, c.rate, c.insert_speed};
+  k["rest_speed"] = c.rest_speed;
+  k["settle_limit"] = c.settle_limit;
+  k["clearance"] = c.clearance;
+  k["time_limit"] = c.time_limit;
+  k["stiffness_scale"] = c.stiffness_scale;
+  // Only when not the default, so keys of runs made before the option stay valid.
+  if (const auto clump = effectiveClump(c); clump != dem::ClumpResolution{})
+    k["clump"] = {clump.row_spacing, clump.extra_rows};
+  k["time_step"] = c.time_step ? *c.time_step : 0.0;
+  if (c.adaptive_lift_step) k["lift_step"] = {"adaptive", c.lift_step_check};  // only when on, as the clump
+  if (c.carried_limit != ReposeConfig{}.carried_limit) k["carried_limit"] = c.carried_limit;  // likewise
+  if (c.lift_step_factor != 1.0) k["lift_step_factor"] = c.lift_step_factor;  // likewise
+  k["mu_r"] = c.mu_r ? *c.mu_r : -1.0;
+  for (const auto& [a, b, mu] : c.pair_mu_r) k["pairs"].push_back({a, b, mu});
+  k["skin"] = c.skin;
+  k["sample_interval"] = c.sample_interval;
+  k["angle"] = {c.angle.azimuths, c.angle.pixel, c.angle.band_low, c.angle.band_high, c.angle.min_points,
+                c.angle.min_height_diameters};
+  // Input files by content (FNV-1a 64 of the bytes).
+  const auto src = std::filesystem::path(SEEDDEM_SOURCE_DIR);
+  k["params"] = fileDigest(c.params.empty() ? src / "metering/params/paper.toml" : c.params);
+  k["cylinder"] = fileDigest(c.cylinder.empty() ? src / "meshes/repose/cylinder.stl" : c.cylinder);
+  k["tube_inner_radius"] = c.tube_inner_radius;
+  return k.dump();
 }
 
 std::string reposeScenarioDigest(const ReposeConfig& cfg) {

@@ -90,6 +90,23 @@ struct ReposeConfig {
   double sample_interval = 0.01;   ///< [s] time series sampling
   ReposeAngleOptions angle;        ///< axis and floor are set by the test
   std::string output;              ///< HDF5 file: final state + time series; empty = none
+  /// Restart file ("--checkpoint"), rewritten every `checkpoint_every` of
+  /// simulated time (at a sample; atomically: a new file replaces the old
+  /// only once written); empty = none. Not part of the run: results do not
+  /// depend on it.
+  std::string checkpoint;
+  double checkpoint_every = 0.5;   ///< [s] simulated
+  /// Continue from this restart file ("--resume"): it must have been written
+  /// by the same build with the same run settings (reposeRunKey; the thread
+  /// count may differ). The run then ends as the uninterrupted one would,
+  /// bitwise; its wall time adds the time spent before the stop.
+  std::string resume;
+  /// Stop with a checkpoint (needs `checkpoint`) at the first sample at or
+  /// after this simulated time [s], or once this much wall time [s] has
+  /// passed in this process (a batch job's limit; 0 = none). The result is
+  /// then `stopped`: no angle, no output files; continue with `resume`.
+  std::optional<double> stop_at;
+  double wall_limit = 0.0;
   bool quiet = false;
 };
 
@@ -107,6 +124,9 @@ struct ReposeSeries {
 struct ReposeResult {
   ReposeAngleResult angle;
   bool settled = false;
+  /// Stopped by ReposeConfig::stop_at or wall_limit with a checkpoint written:
+  /// the run is not finished (no angle); continue it with ReposeConfig::resume.
+  bool stopped = false;
   /// Seeds still in the tube at the end (carried up by it, ReposeConfig::carried_limit);
   /// they are not part of the pile.
   int carried = 0;
@@ -191,6 +211,12 @@ std::vector<std::string> writeReposeFigures(const std::filesystem::path& dir, co
 /// FNV-1a 64 of a file's bytes as 16 hex digits ("unreadable" when it
 /// cannot be read): input files named by content, not by path.
 std::string fileDigest(const std::filesystem::path& file);
+
+/// Everything that decides a run's result, as canonical JSON text (keys
+/// sorted; the parameter file and tube mesh by content): a calibration reuses
+/// a run, and a checkpoint resumes one, only if this matches exactly. Not the
+/// thread count (results do not depend on it) nor output options.
+std::string reposeRunKey(const ReposeConfig& cfg);
 
 /// The settings that shape a pile but that a run record's other keys do not
 /// carry, as canonical JSON text: the materials and pairs as loaded from the

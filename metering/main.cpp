@@ -132,6 +132,13 @@ int main(int argc, char** argv) {
   std::string svg_dir;
   repose->add_option("--svg-dir", svg_dir, "write the flow figures (energies, seeds in the tube, speed, radial mix) here");
   repose->add_option("-o,--output", rc.output, "HDF5 file: final state and time series");
+  repose->add_option("--checkpoint", rc.checkpoint, "restart file, rewritten every --checkpoint-every simulated seconds");
+  repose->add_option("--checkpoint-every", rc.checkpoint_every, "[s] simulated time between checkpoints")
+      ->capture_default_str();
+  repose->add_option("--resume", rc.resume, "continue from this checkpoint (same build and settings)")
+      ->check(CLI::ExistingFile);
+  repose->add_option("--stop-at", rc.stop_at, "[s] stop with a checkpoint at this simulated time (exit status 4)");
+  repose->add_option("--wall-limit", rc.wall_limit, "[s] stop with a checkpoint after this much wall time (exit status 4)");
   repose->add_flag("-q,--quiet", rc.quiet, "no progress output");
 
   // seeddem calibrate repose: mu_r sweep x replicates, fit, inversion at the measured angle.
@@ -264,6 +271,11 @@ int main(int argc, char** argv) {
       }
       rc.adaptive_lift_step = lift_step == "adaptive";
       const auto r = metering::runRepose(rc);
+      if (r.stopped) {
+        std::printf("%s; to continue, run the same command with --resume %s\n", r.angle_error.c_str(),
+                    rc.checkpoint.c_str());
+        return 4;
+      }
       const std::string js = metering::reposeJson(rc, r);
       if (!json_file.empty()) std::ofstream(json_file) << js << "\n";
       if (!svg_dir.empty())

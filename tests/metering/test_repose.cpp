@@ -111,6 +111,71 @@ TEST(Repose, AdaptiveLiftStepKeepsTheFillAndTakesFewerSteps) {
   EXPECT_THROW(metering::runRepose(cfg), dem::InputError);
 }
 
+// A run stopped with a checkpoint and resumed (another thread count) ends
+// bitwise as the run that never stopped: in the fill, in the lift, and with
+// the adaptive lift step. Settings that differ are refused by name.
+TEST(Repose, ACheckpointedRunResumesBitwise) {
+  const auto dir = std::filesystem::temp_directory_path() / ("seeddem_ckpt_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  for (bool adaptive : {false, true}) {
+    auto base = smallConfig(1);
+    base.adaptive_lift_step = adaptive;
+    const auto whole = metering::runRepose(base);
+    ASSERT_TRUE(whole.settled);
+    ASSERT_GT(whole.settle_time, whole.lift_start + 0.05);
+    // Stops in the fill (seeds still being generated), after the lift started,
+    // and in the rest; the adaptive lift step in the lift only.
+    std::vector<double> stops{0.5 * (whole.lift_start + whole.settle_time)};
+    if (!adaptive) stops.insert(stops.end(), {0.5 * whole.fill_end, whole.settle_time - 0.02});
+    for (double stop : stops) {
+      auto a = base;
+      a.checkpoint = (dir / "run.ckpt").string();
+      a.checkpoint_every = 0.07;
+      a.stop_at = stop;
+      const auto part = metering::runRepose(a);
+      ASSERT_TRUE(part.stopped) << stop;
+      EXPECT_LT(part.steps, whole.steps);
+      auto b = a;
+      b.stop_at.reset();
+      b.resume = a.checkpoint;
+      b.threads = 2;
+      const auto rest = metering::runRepose(b);
+      EXPECT_FALSE(rest.stopped);
+      EXPECT_EQ(rest.steps, whole.steps) << stop;
+      EXPECT_EQ(rest.settle_time, whole.settle_time) << stop;
+      EXPECT_EQ(rest.angle.angle_deg, whole.angle.angle_deg) << stop;
+      EXPECT_EQ(rest.series.kinetic, whole.series.kinetic) << stop;
+      EXPECT_EQ(rest.series.inside, whole.series.inside) << stop;
+      EXPECT_EQ(rest.lift_steps, whole.lift_steps) << stop;
+      EXPECT_TRUE(bitwiseEqual(rest.radial_distance, whole.radial_distance)) << stop;
+      EXPECT_GE(rest.wall_time, part.wall_time) << "the wall time before the stop counts";
+    }
+  }
+  // Other settings: refused, naming the setting.
+  auto a = smallConfig(1);
+  a.checkpoint = (dir / "run.ckpt").string();
+  a.stop_at = 0.1;
+  ASSERT_TRUE(metering::runRepose(a).stopped);
+  auto b = smallConfig(1);
+  b.lift_speed = 0.2;
+  b.resume = a.checkpoint;
+  try {
+    metering::runRepose(b);
+    FAIL() << "expected an error";
+  } catch (const dem::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("lift_speed"), std::string::npos) << e.what();
+  }
+  // Not a checkpoint; stopping without a checkpoint file.
+  std::ofstream(dir / "junk.ckpt") << "not a checkpoint";
+  b = smallConfig(1);
+  b.resume = (dir / "junk.ckpt").string();
+  EXPECT_THROW(metering::runRepose(b), dem::InputError);
+  b = smallConfig(1);
+  b.stop_at = 0.1;
+  EXPECT_THROW(metering::runRepose(b), dem::InputError);
+  std::filesystem::remove_all(dir);
+}
+
 // A lift step scaled from the fill's (--lift-step-factor): the fill is
 // untouched, every lift step is F x the fill's, sampling stays on simulated
 // time, and the setting is part of the scenario (a lift-phase key).
