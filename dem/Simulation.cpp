@@ -764,7 +764,7 @@ size_t Simulation::activeContactCount() const { return impl_->active_contacts; }
 
 namespace {
 
-constexpr uint64_t kStateMagic = 0x3174617453444553ULL;  // "SEDStat1" (little-endian)
+constexpr uint64_t kStateMagic = 0x3274617453444553ULL;  // "SEDStat2" (little-endian)
 
 }  // namespace
 
@@ -786,15 +786,28 @@ void Simulation::saveState(std::ostream& out) const {
   bin::putVec(out, bodies_.q);
   bin::putVec(out, spheres_.x);
   bin::putVec(out, im.R);
-  // Contact history: the pairs of the list with their history and touching
-  // flags, and the wall contacts of the last step per block.
-  bin::putVec(out, im.pairs);
-  bin::putVec(out, im.pair_history);
-  bin::putVec(out, im.pair_active);
+  // Contact history and the last step's results (overlaps, forces: read by
+  // overlapEquivalentSpeed and collectContacts before the next step): the
+  // pairs that touched at the last step (a pair apart has a zero history and
+  // its slot is never read), and the wall contacts of the last step per block.
+  std::vector<SpherePair> pairs;
+  std::vector<kernels::ContactHistory> hist;
+  std::vector<ContactSlot> slots;
+  for (size_t p = 0; p < im.pairs.size(); ++p)
+    if (im.pair_active[p]) {
+      pairs.push_back(im.pairs[p]);
+      hist.push_back(im.pair_history[p]);
+      slots.push_back(im.pair_slots[p]);
+    }
+  bin::putVec(out, pairs);
+  bin::putVec(out, hist);
+  bin::putVec(out, slots);
+  bin::put(out, static_cast<uint64_t>(im.active_contacts));
   bin::put(out, static_cast<uint64_t>(im.wall_blocks.size()));
   for (const auto& blk : im.wall_blocks) {
     bin::putVec(out, blk.contacts);
     bin::putVec(out, blk.history);
+    bin::putVec(out, blk.slots);
   }
   if (!out) throw InputError("simulation state: write failed");
 }
@@ -846,7 +859,11 @@ void Simulation::loadState(std::istream& in) {
   const uint64_t max_pairs = ns * 64 + 1024;
   getVec(im.pairs, "the pair list", max_pairs);
   exact(im.pair_history, "pair histories", im.pairs.size());
-  exact(im.pair_active, "pair flags", im.pairs.size());
+  exact(im.pair_slots, "pair results", im.pairs.size());
+  im.pair_active.assign(im.pairs.size(), 1);  // the touching pairs only were saved
+  uint64_t active = 0;
+  get(active, "the contact count");
+  im.active_contacts = static_cast<size_t>(active);
   for (const auto& p : im.pairs)
     if (p.i < 0 || p.j <= p.i || static_cast<uint64_t>(p.j) >= ns)
       throw InputError("simulation state: a pair names a sphere that does not exist");
@@ -859,13 +876,12 @@ void Simulation::loadState(std::istream& in) {
   for (auto& blk : im.wall_blocks) {
     getVec(blk.contacts, "the wall contacts", ns * 64 + 1024);
     exact(blk.history, "wall-contact histories", blk.contacts.size());
+    exact(blk.slots, "wall-contact results", blk.contacts.size());
     for (const auto& c : blk.contacts)
       if (c.sphere < 0 || static_cast<uint64_t>(c.sphere) >= ns || c.wall < 0 || static_cast<uint64_t>(c.wall) >= nw)
         throw InputError("simulation state: a wall contact names a sphere or wall that does not exist");
-    blk.slots.assign(blk.contacts.size(), ContactSlot{});
   }
   im.wall_blocks_prev.clear();
-  im.pair_slots.assign(im.pairs.size(), ContactSlot{});
   im.x_at_build.clear();
   im.list_dirty = true;  // rebuilt at the next step, the history carried over
   for (auto& w : walls_) w->setTime(time_);

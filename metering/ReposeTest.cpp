@@ -12,6 +12,8 @@
 #include "metering/WallFactory.hpp"
 
 #include <H5Cpp.h>
+#include <fcntl.h>
+#include <unistd.h>
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
@@ -22,6 +24,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <type_traits>
 #include <limits>
 #include <numeric>
 
@@ -290,6 +293,7 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   double wall_before = 0.0;  // [s] wall time of the run before a resume
   long steps_at_start = 0;   // for the progress rate
   double next_checkpoint = cfg.checkpoint_every;
+  static_assert(sizeof(bool) == 1);
   auto loopState = [&](auto&& f) {
     f(phase);
     f(next);
@@ -323,7 +327,7 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
     const std::filesystem::path file(cfg.checkpoint), tmp = file.string() + ".tmp";
     {
       std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
-      if (!o) throw InputError(cfg.checkpoint + ": cannot write the checkpoint");
+      if (!o) throw InputError(tmp.string() + ": cannot write the checkpoint: " + std::strerror(errno));
       dem::bin::putString(o, kCheckpointMagic);
       dem::bin::putString(o, codeVersion());
       dem::bin::putString(o, run_key);
@@ -333,7 +337,13 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
       seriesVectors([&](const auto& v) { dem::bin::putVec(o, v); }, [&](const auto& v) { dem::bin::putVec(o, v); });
       sim.saveState(o);
       o.flush();
-      if (!o) throw InputError(cfg.checkpoint + ": writing the checkpoint failed (disk full?)");
+      if (!o) throw InputError(tmp.string() + ": writing the checkpoint failed (disk full?)");
+    }
+    // On disk before it replaces the previous checkpoint (a crash right after
+    // the rename must not leave an empty file in its place).
+    if (const int fd = ::open(tmp.c_str(), O_RDONLY); fd >= 0) {
+      ::fsync(fd);
+      ::close(fd);
     }
     std::error_code ec;
     std::filesystem::rename(tmp, file, ec);
@@ -348,21 +358,41 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
         throw InputError("not a seeddem repose checkpoint");
       const std::string version = dem::bin::getString(in, "the header", 4096);
       if (version != codeVersion())
-        throw InputError("written by seeddem " + version + ", this is " + codeVersion() +
+        throw InputError("written by " + version + ", this is " + codeVersion() +
                          ": a checkpoint continues only with the build that wrote it");
       const std::string key = dem::bin::getString(in, "the run settings");
       if (key != run_key) {
         const auto a = nlohmann::json::parse(key, nullptr, false), b = nlohmann::json::parse(run_key);
         std::string diff;
-        if (a.is_object())
+        if (a.is_object()) {
           for (const auto& [name, value] : b.items())
             if (!a.contains(name) || a[name] != value) diff += (diff.empty() ? "" : ", ") + name;
+          for (const auto& [name, value] : a.items())
+            if (!b.contains(name)) diff += (diff.empty() ? "" : ", ") + name;
+        }
         throw InputError("written by a run with other settings (" + (diff.empty() ? std::string("keys differ") : diff) +
                          "): resume with the options of that run");
       }
       dem::bin::get(in, wall_before, "the wall time");
-      loopState([&](auto& v) { dem::bin::get(in, v, "the loop state"); });
-      const std::uint64_t max_samples = static_cast<std::uint64_t>(cfg.time_limit / cfg.sample_interval) + 16;
+      loopState([&](auto& v) {
+        using T = std::decay_t<decltype(v)>;
+        if constexpr (std::is_same_v<T, bool>) {  // a byte that must be 0 or 1
+          std::uint8_t byte = 0;
+          dem::bin::get(in, byte, "the loop state");
+          if (byte > 1) throw InputError("damaged loop state");
+          v = byte != 0;
+        } else if constexpr (std::is_same_v<T, Phase>) {
+          std::underlying_type_t<Phase> raw{};
+          dem::bin::get(in, raw, "the loop state");
+          if (raw < 0 || raw > static_cast<std::underlying_type_t<Phase>>(Phase::Done))
+            throw InputError("damaged loop state");
+          v = static_cast<Phase>(raw);
+        } else {
+          dem::bin::get(in, v, "the loop state");
+        }
+      });
+      const std::uint64_t max_samples =
+          static_cast<std::uint64_t>(std::max<double>(static_cast<double>(max_steps), cfg.time_limit / cfg.sample_interval)) + 16;
       seriesVectors([&](auto& v) { dem::bin::getVec(in, v, "the time series", max_samples); },
                     [&](auto& v) { dem::bin::getVec(in, v, "the time series", max_samples); });
       if (next > templates.size()) throw InputError("more seeds generated than the run has");

@@ -272,8 +272,8 @@ int main(int argc, char** argv) {
       rc.adaptive_lift_step = lift_step == "adaptive";
       const auto r = metering::runRepose(rc);
       if (r.stopped) {
-        std::printf("%s; to continue, run the same command with --resume %s\n", r.angle_error.c_str(),
-                    rc.checkpoint.c_str());
+        std::printf("%s; to continue, run the same command with --resume %s (without --stop-at, or with a later one)\n",
+                    r.angle_error.c_str(), rc.checkpoint.c_str());
         return 4;
       }
       const std::string js = metering::reposeJson(rc, r);

@@ -232,11 +232,17 @@ TEST(Determinism, ARunSavedAndRestoredContinuesBitwise) {
   std::stringstream again;
   first.saveState(again);
   std::string bytes = again.str();
-  auto fresh = settlingPile(1);
-  fresh.run(7000);  // same input, same history: the same bytes
-  std::stringstream fresh_state;
-  fresh.saveState(fresh_state);
-  EXPECT_EQ(fresh_state.str(), bytes) << "two runs of the same input save the same bytes";
+  auto twice = settlingPile(1);
+  std::stringstream s1(bytes);
+  twice.loadState(s1);
+  EXPECT_EQ(twice.stateHash(), first.stateHash());
+  EXPECT_EQ(twice.activeContactCount(), first.activeContactCount()) << "the last step's contacts are restored";
+  std::vector<dem::ContactRecord> ca, cb;
+  first.collectContacts(ca);
+  twice.collectContacts(cb);
+  ASSERT_EQ(ca.size(), cb.size());
+  for (size_t k = 0; k < ca.size(); ++k) EXPECT_EQ(ca[k].overlap, cb[k].overlap) << k;
+  EXPECT_EQ(twice.overlapEquivalentSpeed(), first.overlapEquivalentSpeed());
 
   // A state of another simulation is refused with the counts named.
   auto other = clumpsOnTurningFloor(1);

@@ -120,6 +120,9 @@ TEST(Repose, ACheckpointedRunResumesBitwise) {
   for (bool adaptive : {false, true}) {
     auto base = smallConfig(1);
     base.adaptive_lift_step = adaptive;
+    // The step is re-estimated before every step, also the first after the
+    // resume: from the restored contacts' overlaps.
+    if (adaptive) base.lift_step_check = 1;
     const auto whole = metering::runRepose(base);
     ASSERT_TRUE(whole.settled);
     ASSERT_GT(whole.settle_time, whole.lift_start + 0.05);
