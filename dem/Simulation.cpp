@@ -9,11 +9,8 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
-#include <istream>
 #include <map>
-#include <ostream>
 #include <sstream>
-#include <type_traits>
 
 namespace seeddem::dem {
 
@@ -813,30 +810,26 @@ void Simulation::saveState(std::ostream& out) const {
 }
 
 void Simulation::loadState(std::istream& in) {
+  try {
+    loadStateUnchecked(in);
+  } catch (const InputError& e) {
+    throw InputError(std::string("simulation state: ") + e.what());
+  }
+}
+
+void Simulation::loadStateUnchecked(std::istream& in) {
   Impl& im = *impl_;
-  auto get = [&](auto& v, const char* what) {
-    try {
-      bin::get(in, v, what);
-    } catch (const InputError& e) {
-      throw InputError(std::string("simulation state: ") + e.what());
-    }
-  };
-  auto getVec = [&](auto& v, const char* what, uint64_t max_size) {
-    try {
-      bin::getVec(in, v, what, max_size);
-    } catch (const InputError& e) {
-      throw InputError(std::string("simulation state: ") + e.what());
-    }
-  };
+  auto get = [&](auto& v, const char* what) { bin::get(in, v, what); };
+  auto getVec = [&](auto& v, const char* what, uint64_t max_size) { bin::getVec(in, v, what, max_size); };
   uint64_t magic = 0, nb = 0, ns = 0, nw = 0;
   get(magic, "the header");
-  if (magic != kStateMagic) throw InputError("simulation state: not a seeddem simulation state");
+  if (magic != kStateMagic) throw InputError("not a seeddem simulation state");
   get(nb, "the header");
   get(ns, "the header");
   get(nw, "the header");
   if (nb != bodies_.size() || ns != spheres_.size() || nw != walls_.size()) {
     std::ostringstream m;
-    m << "simulation state: saved with " << nb << " bodies, " << ns << " spheres and " << nw
+    m << "saved with " << nb << " bodies, " << ns << " spheres and " << nw
       << " walls; this simulation has " << bodies_.size() << ", " << spheres_.size() << " and " << walls_.size();
     throw InputError(m.str());
   }
@@ -847,7 +840,7 @@ void Simulation::loadState(std::istream& in) {
   get(im.skin, "the clock");
   auto exact = [&](auto& v, const char* what, uint64_t n) {
     getVec(v, what, n);
-    if (v.size() != n) throw InputError(std::string("simulation state: wrong number of ") + what);
+    if (v.size() != n) throw InputError(std::string("wrong number of ") + what);
   };
   exact(bodies_.x, "body positions", nb);
   exact(bodies_.v, "body velocities", nb);
@@ -856,8 +849,8 @@ void Simulation::loadState(std::istream& in) {
   exact(bodies_.q, "orientations", nb);
   exact(spheres_.x, "sphere positions", ns);
   exact(im.R, "rotations", nb);
-  const uint64_t max_pairs = ns * 64 + 1024;
-  getVec(im.pairs, "the pair list", max_pairs);
+  const uint64_t max_contacts = ns * 64 + 1024;  // a guard against a damaged size
+  getVec(im.pairs, "the pair list", max_contacts);
   exact(im.pair_history, "pair histories", im.pairs.size());
   exact(im.pair_slots, "pair results", im.pairs.size());
   im.pair_active.assign(im.pairs.size(), 1);  // the touching pairs only were saved
@@ -866,20 +859,20 @@ void Simulation::loadState(std::istream& in) {
   im.active_contacts = static_cast<size_t>(active);
   for (const auto& p : im.pairs)
     if (p.i < 0 || p.j <= p.i || static_cast<uint64_t>(p.j) >= ns)
-      throw InputError("simulation state: a pair names a sphere that does not exist");
+      throw InputError("a pair names a sphere that does not exist");
   if (!std::is_sorted(im.pairs.begin(), im.pairs.end()))
-    throw InputError("simulation state: the pair list is not sorted");
+    throw InputError("the pair list is not sorted");
   uint64_t nblk = 0;
   get(nblk, "the wall contacts");
-  if (nblk > ns / kWallBlock + 1) throw InputError("simulation state: implausible number of wall-contact blocks");
+  if (nblk > ns / kWallBlock + 1) throw InputError("implausible number of wall-contact blocks");
   im.wall_blocks.assign(static_cast<size_t>(nblk), {});
   for (auto& blk : im.wall_blocks) {
-    getVec(blk.contacts, "the wall contacts", ns * 64 + 1024);
+    getVec(blk.contacts, "the wall contacts", max_contacts);
     exact(blk.history, "wall-contact histories", blk.contacts.size());
     exact(blk.slots, "wall-contact results", blk.contacts.size());
     for (const auto& c : blk.contacts)
       if (c.sphere < 0 || static_cast<uint64_t>(c.sphere) >= ns || c.wall < 0 || static_cast<uint64_t>(c.wall) >= nw)
-        throw InputError("simulation state: a wall contact names a sphere or wall that does not exist");
+        throw InputError("a wall contact names a sphere or wall that does not exist");
   }
   im.wall_blocks_prev.clear();
   im.x_at_build.clear();

@@ -168,6 +168,7 @@ class Simulation {
   long rebuilds_ = 0;
   bool validated_ = false;
 
+  void loadStateUnchecked(std::istream& in);  ///< loadState without the message prefix
   void computeForces();
   /// Wall contacts and forces of block b of spheres; returns the active count.
   size_t wallBlockContacts(int32_t b, const SphereView& view);

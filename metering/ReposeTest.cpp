@@ -24,9 +24,9 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
-#include <type_traits>
 #include <limits>
 #include <numeric>
+#include <type_traits>
 
 namespace seeddem::metering {
 namespace {
@@ -314,13 +314,13 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
     f(res.lift_step_max);
     f(res.lift_step_speed);
   };
-  auto seriesVectors = [&](auto&& f, auto&& fi) {
+  auto seriesVectors = [&](auto&& f) {
     f(res.series.time);
     f(res.series.kinetic);
     f(res.series.potential);
     f(res.series.mean_speed);
-    fi(res.series.inside);
-    fi(res.series.inserted);
+    f(res.series.inside);
+    f(res.series.inserted);
   };
   const std::string run_key = reposeRunKey(cfg);
   auto writeCheckpoint = [&] {
@@ -334,7 +334,7 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
       const double wall = wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
       dem::bin::put(o, wall);
       loopState([&](const auto& v) { dem::bin::put(o, v); });
-      seriesVectors([&](const auto& v) { dem::bin::putVec(o, v); }, [&](const auto& v) { dem::bin::putVec(o, v); });
+      seriesVectors([&](const auto& v) { dem::bin::putVec(o, v); });
       sim.saveState(o);
       o.flush();
       if (!o) throw InputError(tmp.string() + ": writing the checkpoint failed (disk full?)");
@@ -393,8 +393,7 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
       });
       const std::uint64_t max_samples =
           static_cast<std::uint64_t>(std::max<double>(static_cast<double>(max_steps), cfg.time_limit / cfg.sample_interval)) + 16;
-      seriesVectors([&](auto& v) { dem::bin::getVec(in, v, "the time series", max_samples); },
-                    [&](auto& v) { dem::bin::getVec(in, v, "the time series", max_samples); });
+      seriesVectors([&](auto& v) { dem::bin::getVec(in, v, "the time series", max_samples); });
       if (next > templates.size()) throw InputError("more seeds generated than the run has");
       // The seeds generated so far, in generation order (their state is overwritten next).
       for (size_t b = 0; b < next; ++b) {
