@@ -2,6 +2,7 @@
 
 #include "dem/Types.hpp"
 #include "metering/ReposeTest.hpp"
+#include "metering/Statistics.hpp"
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -79,6 +80,19 @@ void add(std::string& s, const T&... pieces) {
   (s.append(pieces), ...);
 }
 
+/// The scenario keys a record changes, each with its value where short
+/// ("lift_step_factor 0.99"), comma separated.
+std::string settingLabel(const ReposeRecord& r) {
+  std::string s;
+  for (size_t k = 0; k < r.scenario_changes.size(); ++k) {
+    add(s, k ? ", " : "", r.scenario_changes[k]);
+    // Short values inline (a number, a small object); the digest names the rest.
+    if (k < r.scenario_change_values.size() && r.scenario_change_values[k].size() <= 40)
+      add(s, " ", r.scenario_change_values[k]);
+  }
+  return s;
+}
+
 std::string label(const ReposeRecord& r, bool with_lift = true) {
   std::string s = r.shape;
   if (r.shape == "mix") {
@@ -99,11 +113,7 @@ std::string label(const ReposeRecord& r, bool with_lift = true) {
     add(s, ", clump ", fmt("%.3g", r.clump.row_spacing), "/", std::to_string(r.clump.extra_rows));
   if (!r.default_scenario) {
     add(s, ", scenario ", r.scenario_digest.substr(0, 8));
-    if (!r.scenario_changes.empty()) {
-      s += " (";
-      for (size_t k = 0; k < r.scenario_changes.size(); ++k) add(s, k ? ", " : "", r.scenario_changes[k]);
-      s += ")";
-    }
+    if (!r.scenario_changes.empty()) add(s, " (", settingLabel(r), ")");
   }
   return s;
 }
@@ -222,6 +232,8 @@ ReposeRecord readRecord(const fs::path& file, const fs::path& params, const Defa
     for (const auto& [k, v] : def.scenario.items())
       if (!sc.contains(k)) r.scenario_changes.push_back(k);
     std::sort(r.scenario_changes.begin(), r.scenario_changes.end());
+    for (const auto& k : r.scenario_changes)
+      r.scenario_change_values.push_back(sc.contains(k) ? sc[k].dump() : std::string("absent"));
   }
 
   // Rolling friction: the record's table (what the run used), else the
@@ -388,7 +400,9 @@ std::vector<LiftSpeedHalving> liftSpeedHalvings(const std::vector<ReposeRecord>&
         h.scatter_deg = std::sqrt(ss / dof);
         h.change_se_deg = *h.scatter_deg * std::sqrt(1.0 / groups[f].measured + 1.0 / groups[s].measured);
         h.within_scatter = std::abs(h.change_deg) < *h.scatter_deg;
-        h.resolved = std::abs(h.change_deg) > 2.0 * *h.change_se_deg;
+        h.dof = static_cast<int>(dof);
+        h.p_value = changePValue(h.change_deg, *h.change_se_deg, dof);
+        h.resolved = *h.p_value < 0.05;
       }
       for (size_t a : groups[f].members)
         for (size_t b : groups[s].members) {
@@ -465,6 +479,20 @@ std::vector<LiftPhaseComparison> liftPhaseComparisons(const std::vector<ReposeRe
       out.push_back(std::move(cmp));
     }
   }
+  return out;
+}
+
+std::vector<PooledLiftPhaseChange> pooledLiftPhaseChanges(const std::vector<ReposeRecord>& records,
+                                                          const std::vector<ReposeGroup>& groups,
+                                                          const std::vector<LiftPhaseComparison>& comparisons) {
+  std::vector<PooledLiftPhaseChange> out;
+  for (const auto& c : comparisons) {
+    const std::string& digest = records[groups[c.changed].members.front()].scenario_digest;
+    auto it = std::find_if(out.begin(), out.end(), [&](const auto& p) { return p.digest == digest; });
+    if (it == out.end()) it = out.insert(out.end(), PooledLiftPhaseChange{digest, c.changed, c.keys, {}, {}});
+    for (const auto& [b, m] : c.pairs) it->changes_deg.push_back(*records[m].angle_deg - *records[b].angle_deg);
+  }
+  for (auto& p : out) p.test = meanAgainstZero(p.changes_deg);
   return out;
 }
 
@@ -559,9 +587,10 @@ std::string summaryMarkdown(const std::vector<ReposeRecord>& records, const std:
   if (!carried.empty())
     add(s, "\nSeeds left in the rising tube (carried up; not in the pile or its angle): ", carried, ".\n");
   if (!halvings.empty()) {
-    s += "\nLift speed halved (criterion: |change| < pooled sd between piles; resolved: |change| > 2 se):\n\n"
-         "| test | fast → slow | change | pooled sd | se of change | verdict | same-fill pairs |\n"
-         "|---|---|---|---|---|---|---|\n";
+    s += "\nLift speed halved (criterion: |change| < pooled sd between piles; resolved: two-sided p < 0.05, "
+         "Student's t of change / se on the pooled degrees of freedom):\n\n"
+         "| test | fast → slow | change | pooled sd (dof) | se of change | p | verdict | same-fill pairs |\n"
+         "|---|---|---|---|---|---|---|---|\n";
     for (const auto& h : halvings) {
       const auto& fr = records[groups[h.fast].members.front()];
       const auto& sr = records[groups[h.slow].members.front()];
@@ -577,8 +606,9 @@ std::string summaryMarkdown(const std::vector<ReposeRecord>& records, const std:
         if (h.paired_within_scatter) add(pairs, *h.paired_within_scatter ? ", within" : ", beyond", " the scatter");
       }
       add(s, "| ", groups[h.slow].label, " | ", fmt("%.4g", fr.lift_speed), " → ", fmt("%.4g", sr.lift_speed),
-          " m/s | ", fmt("%+.2f°", h.change_deg), " | ", opt(h.scatter_deg, "%.2f°"), " | ",
-          opt(h.change_se_deg, "%.2f°"), " | ", verdict, " | ", pairs, " |\n");
+          " m/s | ", fmt("%+.2f°", h.change_deg), " | ", opt(h.scatter_deg, "%.2f°"),
+          h.scatter_deg ? " (" + std::to_string(h.dof) + ")" : std::string(), " | ", opt(h.change_se_deg, "%.2f°"),
+          " | ", opt(h.p_value, "%.2g"), " | ", verdict, " | ", pairs, " |\n");
     }
   }
   if (!comparisons.empty()) {
@@ -587,24 +617,12 @@ std::string summaryMarkdown(const std::vector<ReposeRecord>& records, const std:
          "| test | setting | pairs (seeds) | changes | mean change | sd between default piles | verdict | "
          "lift steps default/changed | wall time default/changed (whole runs) |\n"
          "|---|---|---|---|---|---|---|---|---|\n";
-    // Pooled over the tests, per setting (the changed runs' scenario): is the
-    // mean paired change resolved from zero?
-    struct Pool {
-      std::string digest, keys;
-      std::vector<double> d;
-    };
-    std::vector<Pool> pooled;
     for (const auto& c : comparisons) {
-      std::string keys, seeds, changes;
-      for (const auto& k : c.keys) add(keys, keys.empty() ? "" : ", ", k);
+      std::string seeds, changes;
+      const std::string keys = settingLabel(records[groups[c.changed].members.front()]);
       const std::string& digest = records[groups[c.changed].members.front()].scenario_digest;
-      std::vector<double>* pool = nullptr;
-      for (auto& p : pooled)
-        if (p.digest == digest) pool = &p.d;
-      if (!pool) pool = &pooled.emplace_back(Pool{digest, keys, {}}).d;
       for (const auto& [b, m] : c.pairs) {
         const double d = *records[m].angle_deg - *records[b].angle_deg;
-        pool->push_back(d);
         add(seeds, seeds.empty() ? "" : ", ", std::to_string(records[b].seed));
         add(changes, changes.empty() ? "" : ", ", fmt("%+.2f°", d));
       }
@@ -615,17 +633,15 @@ std::string summaryMarkdown(const std::vector<ReposeRecord>& records, const std:
           " | ", opt(c.scatter_deg, "%.2f°"), " | ", verdict, " | ", opt(c.lift_step_ratio, "%.2f"), " | ",
           opt(c.wall_ratio, "%.2f"), " |\n");
     }
-    for (const auto& [digest, keys, d] : pooled) {
-      const double n = static_cast<double>(d.size());
-      const double mean = std::accumulate(d.begin(), d.end(), 0.0) / n;
-      add(s, "\nAll same-fill pairs of ", keys, " (scenario ", digest.substr(0, 8), "): ", std::to_string(d.size()),
-          ", mean change ", fmt("%+.2f°", mean));
-      if (d.size() >= 2) {
-        double ss = 0.0;
-        for (double x : d) ss += (x - mean) * (x - mean);
-        const double sd = std::sqrt(ss / (n - 1.0)), se = sd / std::sqrt(n);
-        add(s, ", sd ", fmt("%.2f°", sd), ", se ", fmt("%.2f°", se),
-            std::abs(mean) > 2.0 * se ? " (resolved from zero at 2 se)" : " (not resolved from zero at 2 se)");
+    for (const auto& p : pooledLiftPhaseChanges(records, groups, comparisons)) {
+      const std::string keys = settingLabel(records[groups[p.group].members.front()]);
+      add(s, "\nAll same-fill pairs of ", keys, " (scenario ", p.digest.substr(0, 8), "): ", std::to_string(p.test.n),
+          ", mean change ", fmt("%+.2f°", p.test.mean));
+      if (p.test.resolved) {
+        add(s, ", sd ", fmt("%.2f°", *p.test.sd), ", se ", fmt("%.2f°", *p.test.se));
+        if (p.test.t) add(s, ", t ", fmt("%.2f", *p.test.t));
+        add(s, " on ", std::to_string(p.test.dof), " dof, two-sided p ", fmt("%.2g", *p.test.p),
+            *p.test.resolved ? " (resolved from zero, p < 0.05)" : " (not resolved from zero, p >= 0.05)");
       }
       s += ".\n";
     }
@@ -685,6 +701,8 @@ std::string summaryJson(const std::vector<ReposeRecord>& records, const std::vec
                                         {"change_se_deg", opt(h.change_se_deg)},
                                         {"within_scatter", h.within_scatter ? nlohmann::json(*h.within_scatter)
                                                                             : nlohmann::json(nullptr)},
+                                        {"dof", h.scatter_deg ? nlohmann::json(h.dof) : nlohmann::json(nullptr)},
+                                        {"p_value", opt(h.p_value)},
                                         {"resolved", h.resolved ? nlohmann::json(*h.resolved) : nlohmann::json(nullptr)},
                                         {"same_fill_pairs", h.paired},
                                         {"same_fill_change_deg",
@@ -716,6 +734,19 @@ std::string summaryJson(const std::vector<ReposeRecord>& records, const std::vec
                                            {"lift_step_ratio", opt(c.lift_step_ratio)},
                                            {"wall_ratio", opt(c.wall_ratio)}});
   }
+  j["lift_phase_pooled"] = nlohmann::json::array();
+  for (const auto& p : pooledLiftPhaseChanges(records, groups, comparisons))
+    j["lift_phase_pooled"].push_back({{"changed_scenario_digest", p.digest},
+                                      {"keys", p.keys},
+                                      {"changes_deg", p.changes_deg},
+                                      {"mean_change_deg", p.test.mean},
+                                      {"sd_deg", opt(p.test.sd)},
+                                      {"se_deg", opt(p.test.se)},
+                                      {"t", opt(p.test.t)},
+                                      {"dof", p.test.resolved ? nlohmann::json(p.test.dof) : nlohmann::json(nullptr)},
+                                      {"p_value", opt(p.test.p)},
+                                      {"resolved", p.test.resolved ? nlohmann::json(*p.test.resolved)
+                                                                   : nlohmann::json(nullptr)}});
   return j.dump(2) + "\n";
 }
 

@@ -9,6 +9,7 @@
 // differ from the defaults only in a lift-phase setting are compared with the
 // default runs of the same fills.
 #include "dem/SeedShapes.hpp"
+#include "metering/Statistics.hpp"
 #include "metering/SvgPlot.hpp"
 
 #include <cstdint>
@@ -61,6 +62,10 @@ struct ReposeRecord {
   /// only one of them has), sorted; shown in the label. Empty when the record
   /// has no `scenario` or it is the default.
   std::vector<std::string> scenario_changes;
+  /// The record's value of each of `scenario_changes` as compact JSON
+  /// ("absent" where only the defaults have the key), e.g. "0.99" for
+  /// lift_step_factor: shown in the label after the key.
+  std::vector<std::string> scenario_change_values;
 };
 
 /// A JSON file to read as a run record; `listed` when it was found by
@@ -116,7 +121,12 @@ struct LiftSpeedHalving {
   std::optional<double> change_se_deg;  ///< standard error of the change
   /// |change| < pooled sd; empty when neither group has two piles.
   std::optional<bool> within_scatter;
-  /// |change| > 2 se: the change itself is resolved; empty as above.
+  /// Degrees of freedom of the pooled sd (sum of n - 1 over the groups with
+  /// two or more piles) and the two-sided p of t = change / se on them.
+  int dof = 0;
+  std::optional<double> p_value;
+  /// p < 0.05 (Student's t, not the normal 2-se rule: with 3 degrees of
+  /// freedom |t| must exceed 3.18): the change itself is resolved; empty as above.
   std::optional<bool> resolved;
   /// Random seeds at both speeds share the fill (the lift starts from the
   /// same state): their mean paired change, and how many pairs.
@@ -167,6 +177,21 @@ struct LiftPhaseComparison {
 /// Every (default group, lift-phase group) of one test with at least one pair.
 std::vector<LiftPhaseComparison> liftPhaseComparisons(const std::vector<ReposeRecord>& records,
                                                       const std::vector<ReposeGroup>& groups);
+
+/// Every same-fill change of one lift-phase setting (one changed scenario,
+/// by digest), pooled over the tests it was run in, and whether their mean is
+/// resolved from zero (Student's t on n - 1 degrees of freedom, p < 0.05).
+/// In order of first appearance in `comparisons`.
+struct PooledLiftPhaseChange {
+  std::string digest;                 ///< the changed runs' scenario digest
+  size_t group = 0;                   ///< the changed group of the first comparison (for its label)
+  std::vector<std::string> keys;      ///< lift-phase keys that differ from the defaults
+  std::vector<double> changes_deg;    ///< angle(changed) - angle(default), one per pair
+  MeanTest test;
+};
+std::vector<PooledLiftPhaseChange> pooledLiftPhaseChanges(const std::vector<ReposeRecord>& records,
+                                                          const std::vector<ReposeGroup>& groups,
+                                                          const std::vector<LiftPhaseComparison>& comparisons);
 
 /// Angle of repose versus lift speed (the lift-speed study as a figure): one
 /// colour per test run at two or more lift speeds (groups that differ only

@@ -16,6 +16,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 
 using namespace seeddem;
 namespace fs = std::filesystem;
@@ -138,8 +139,12 @@ TEST(ReposeSummary, LiftSpeedHalvingComparesTheChangeWithThePooledScatter) {
   ASSERT_TRUE(h[0].paired_within_scatter);
   EXPECT_FALSE(*h[0].paired_within_scatter);  // 2.5 > pooled sd 1.826: the same fill moved more than the scatter
 
+  EXPECT_EQ(h[0].dof, 3);  // (3 - 1) + (2 - 1)
+
   // The slow piles 6 degrees higher: beyond the scatter and resolved
-  // (pooled sd sqrt(8/3) = 1.633, se 1.633 sqrt(5/6) = 1.491, 6 > 2.98).
+  // (pooled sd sqrt(8/3) = 1.633, se 1.633 sqrt(5/6) = 1.491, t = 4.02 on
+  // 3 dof beyond the 5 % point 3.18; p from the closed form for 3 dof,
+  // 1 - (2/pi) (atan(x) + x / (1 + x^2)) with x = t / sqrt(3)).
   write(d / "s1.json", record("prism", 1, 0.005, 33.0));
   write(d / "s2.json", record("prism", 7, 0.005, 33.0));
   h = analyse(d).halvings;
@@ -147,6 +152,21 @@ TEST(ReposeSummary, LiftSpeedHalvingComparesTheChangeWithThePooledScatter) {
   EXPECT_NEAR(h[0].change_deg, 6.0, 1e-12);
   EXPECT_FALSE(*h[0].within_scatter);
   EXPECT_TRUE(*h[0].resolved);
+  {
+    const double x = 6.0 / (std::sqrt(8.0 / 3.0) * std::sqrt(5.0 / 6.0)) / std::sqrt(3.0);
+    ASSERT_TRUE(h[0].p_value);
+    EXPECT_NEAR(*h[0].p_value, 1.0 - 2.0 / std::numbers::pi * (std::atan(x) + x / (1.0 + x * x)), 1e-10);
+  }
+  // 4 degrees higher (the same pooled sd, the two slow piles equal): t =
+  // 4 / 1.491 = 2.68, beyond the normal rule's 2 se but below 3.18, the 5 %
+  // point on 3 dof: not resolved.
+  write(d / "s1.json", record("prism", 1, 0.005, 31.0));
+  write(d / "s2.json", record("prism", 7, 0.005, 31.0));
+  h = analyse(d).halvings;
+  ASSERT_EQ(h.size(), 1u);
+  EXPECT_NEAR(h[0].change_deg, 4.0, 1e-12);
+  EXPECT_GT(h[0].change_deg, 2.0 * *h[0].change_se_deg);
+  EXPECT_FALSE(*h[0].resolved);
 
   // One slow pile against three fast ones: the scatter comes from the fast
   // group alone; 2.5 > sd 2 but < 2 se = 2 * 2 * sqrt(1/3 + 1) = 4.62.
@@ -322,7 +342,7 @@ TEST(ReposeSummary, RunsOfAnotherScenarioFormTheirOwnGroup) {
   EXPECT_EQ(x.groups[0].label.find("scenario"), std::string::npos) << x.groups[0].label;
   EXPECT_EQ(x.recs[x.groups[1].members[0]].seed, 3u);
   const std::string tag = "scenario " + metering::reposeScenarioDigest(slower_fill).substr(0, 8);
-  EXPECT_NE(x.groups[1].label.find(tag + " (rate_per_s)"), std::string::npos) << x.groups[1].label;
+  EXPECT_NE(x.groups[1].label.find(tag + " (rate_per_s 250.0)"), std::string::npos) << x.groups[1].label;
   // The label names every key that differs, sorted, including one the defaults lack.
   metering::ReposeConfig adaptive_slow = slower_fill;
   adaptive_slow.adaptive_lift_step = true;
@@ -334,9 +354,27 @@ TEST(ReposeSummary, RunsOfAnotherScenarioFormTheirOwnGroup) {
   ASSERT_EQ(y.groups.size(), 3u);
   bool found = false;
   for (const auto& g : y.groups)
-    found = found || g.label.find(" (lift_time_step, rate_per_s)") != std::string::npos;
-  EXPECT_TRUE(found);
+    found = found ||
+            g.label.find(" (lift_time_step {\"adaptive_check_steps\":100}, rate_per_s 250.0)") != std::string::npos;
+  EXPECT_TRUE(found) << y.groups[2].label;
   fs::remove(d / "c.json");
+  // Two lift-step factors: told apart by their values, not only by digest.
+  for (double f : {0.99, 1.5}) {
+    metering::ReposeConfig scaled;
+    scaled.lift_step_factor = f;
+    auto r = record("horse-tooth", 6, 0.01, 28.0);
+    r["scenario_digest"] = metering::reposeScenarioDigest(scaled);
+    r["scenario"] = nlohmann::json::parse(metering::reposeScenario(scaled));
+    write(d / ("f" + std::to_string(f) + ".json"), r);
+  }
+  const auto z = analyse(d);
+  ASSERT_EQ(z.groups.size(), 4u);
+  int factors = 0;
+  for (const auto& g : z.groups)
+    factors += (g.label.find("(lift_step_factor 0.99)") != std::string::npos) +
+               (g.label.find("(lift_step_factor 1.5)") != std::string::npos);
+  EXPECT_EQ(factors, 2);
+  for (double f : {0.99, 1.5}) fs::remove(d / ("f" + std::to_string(f) + ".json"));
   auto bad = record("horse-tooth", 4, 0.01, 25.0);
   bad["scenario_digest"] = 7;
   write(d / "bad.json", bad);
@@ -393,7 +431,8 @@ TEST(ReposeSummary, LiftPhaseSettingsAreComparedOnTheSameFills) {
   EXPECT_NE(md.find("| 2 (1, 2) | +0.50°, -0.20° | +0.15° | 1.00° | within the scatter | 3.00 | 2.00 |"),
             std::string::npos)
       << md;
-  EXPECT_NE(md.find("): 2, mean change +0.15°, sd 0.49°, se 0.35° (not resolved from zero at 2 se)"),
+  EXPECT_NE(md.find("): 2, mean change +0.15°, sd 0.49°, se 0.35°, t 0.43 on 1 dof, two-sided p 0.74 (not resolved from zero, "
+                    "p >= 0.05)"),
             std::string::npos)
       << md;
   const auto j = nlohmann::json::parse(metering::summaryJson(x.recs, x.groups, x.halvings, c));

@@ -1,0 +1,98 @@
+#include "metering/Statistics.hpp"
+
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <stdexcept>
+
+namespace seeddem::metering {
+namespace {
+
+/// Continued fraction of the incomplete beta function (modified Lentz
+/// evaluation of the standard expansion, e.g. Abramowitz & Stegun 26.5.8),
+/// converging fast for x < (a + 1) / (a + b + 2).
+double betaContinuedFraction(double a, double b, double x) {
+  constexpr double tiny = 1e-300, eps = 1e-15;
+  double c = 1.0, d = 1.0 - (a + b) * x / (a + 1.0);
+  if (std::abs(d) < tiny) d = tiny;
+  d = 1.0 / d;
+  double f = d;
+  for (int m = 1; m <= 500; ++m) {
+    const double m2 = 2.0 * m;
+    // even term d_{2m}
+    double num = m * (b - m) * x / ((a + m2 - 1.0) * (a + m2));
+    d = 1.0 + num * d;
+    c = 1.0 + num / c;
+    if (std::abs(d) < tiny) d = tiny;
+    if (std::abs(c) < tiny) c = tiny;
+    d = 1.0 / d;
+    f *= d * c;
+    // odd term d_{2m+1}
+    num = -(a + m) * (a + b + m) * x / ((a + m2) * (a + m2 + 1.0));
+    d = 1.0 + num * d;
+    c = 1.0 + num / c;
+    if (std::abs(d) < tiny) d = tiny;
+    if (std::abs(c) < tiny) c = tiny;
+    d = 1.0 / d;
+    const double step = d * c;
+    f *= step;
+    if (std::abs(step - 1.0) < eps) break;
+  }
+  return f;
+}
+
+/// Regularised incomplete beta function I_x(a, b), 0 <= x <= 1.
+double regularisedBeta(double a, double b, double x) {
+  if (x <= 0.0) return 0.0;
+  if (x >= 1.0) return 1.0;
+  const double log_front = std::lgamma(a + b) - std::lgamma(a) - std::lgamma(b) + a * std::log(x) +
+                           b * std::log1p(-x);
+  const double front = std::exp(log_front);
+  if (x < (a + 1.0) / (a + b + 2.0)) return front * betaContinuedFraction(a, b, x) / a;
+  return 1.0 - front * betaContinuedFraction(b, a, 1.0 - x) / b;  // symmetry I_x(a,b) = 1 - I_{1-x}(b,a)
+}
+
+}  // namespace
+
+double studentTTwoSidedP(double t, double dof) {
+  if (!(dof > 0.0)) throw std::invalid_argument("studentTTwoSidedP: degrees of freedom must be > 0");
+  if (std::isnan(t)) return std::numeric_limits<double>::quiet_NaN();
+  if (std::isinf(t)) return 0.0;
+  return regularisedBeta(0.5 * dof, 0.5, dof / (dof + t * t));
+}
+
+double studentTCritical(double alpha, double dof) {
+  if (!(alpha > 0.0 && alpha < 1.0)) throw std::invalid_argument("studentTCritical: alpha must be in (0, 1)");
+  double lo = 0.0, hi = 2.0;
+  while (studentTTwoSidedP(hi, dof) > alpha) hi *= 2.0;  // p falls with t
+  while (hi - lo > 1e-10 * hi) {
+    const double mid = 0.5 * (lo + hi);
+    (studentTTwoSidedP(mid, dof) > alpha ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+double changePValue(double change, double se, double dof) {
+  if (se == 0.0) return change == 0.0 ? 1.0 : 0.0;
+  return studentTTwoSidedP(change / se, dof);
+}
+
+MeanTest meanAgainstZero(const std::vector<double>& v, double alpha) {
+  MeanTest m;
+  m.n = static_cast<int>(v.size());
+  if (v.empty()) return m;
+  const double n = static_cast<double>(v.size());
+  m.mean = std::accumulate(v.begin(), v.end(), 0.0) / n;
+  if (v.size() < 2) return m;
+  double ss = 0.0;
+  for (double x : v) ss += (x - m.mean) * (x - m.mean);
+  m.sd = std::sqrt(ss / (n - 1.0));
+  m.se = *m.sd / std::sqrt(n);
+  m.dof = m.n - 1;
+  m.p = changePValue(m.mean, *m.se, m.dof);
+  if (*m.se > 0.0) m.t = m.mean / *m.se;
+  m.resolved = *m.p < alpha;
+  return m;
+}
+
+}  // namespace seeddem::metering

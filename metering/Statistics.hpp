@@ -1,0 +1,40 @@
+#pragma once
+// Small-sample statistics for the run summaries: Student's t distribution
+// and the one-sample t test of a mean against zero.
+//
+// Why: replicate piles come in threes and fours. A change judged "resolved"
+// when it exceeds two standard errors (the normal rule) is resolved at
+// p ~ 0.05 only for many replicates; with 3 degrees of freedom the 5 % point
+// of |t| is 3.18, not 2. docs/validation.md ("Lift-only perturbation").
+
+#include <optional>
+#include <vector>
+
+namespace seeddem::metering {
+
+/// Two-sided tail probability P(|T| >= |t|) of Student's t with `dof` > 0
+/// degrees of freedom (the regularised incomplete beta function
+/// I_{dof/(dof+t^2)}(dof/2, 1/2), evaluated by its continued fraction).
+double studentTTwoSidedP(double t, double dof);
+
+/// The t with P(|T| >= t) = alpha (0 < alpha < 1), e.g. 3.182 for alpha 0.05
+/// and 3 degrees of freedom; by bisection on studentTTwoSidedP to 1e-10.
+double studentTCritical(double alpha, double dof);
+
+/// One-sample test of a mean against zero: the sample's mean, sd (n - 1),
+/// standard error and, with two or more values, t, its degrees of freedom,
+/// the two-sided p and whether p < alpha.
+struct MeanTest {
+  int n = 0;
+  double mean = 0.0;
+  std::optional<double> sd, se, t, p;
+  int dof = 0;
+  std::optional<bool> resolved;  ///< p < alpha: the mean is resolved from zero
+};
+MeanTest meanAgainstZero(const std::vector<double>& values, double alpha = 0.05);
+
+/// A difference `change` with standard error `se` on `dof` degrees of
+/// freedom: two-sided p of t = change / se (1 when se = 0 and change = 0).
+double changePValue(double change, double se, double dof);
+
+}  // namespace seeddem::metering

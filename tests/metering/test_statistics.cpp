@@ -1,0 +1,63 @@
+// Student's t against its closed forms (1 and 2 degrees of freedom), the
+// normal limit and printed table values, and the one-sample test.
+#include "metering/Statistics.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+using namespace seeddem::metering;
+
+TEST(Statistics, TwoSidedPMatchesClosedFormsForOneAndTwoDegreesOfFreedom) {
+  for (double t : {0.0, 0.1, 0.5, 1.0, 2.2, 4.3, 12.7, 100.0}) {
+    // 1 dof (Cauchy): P(|T| >= t) = 1 - 2 atan(t) / pi.
+    EXPECT_NEAR(studentTTwoSidedP(t, 1.0), 1.0 - 2.0 * std::atan(t) / std::numbers::pi, 1e-12) << t;
+    // 2 dof: P(|T| >= t) = 1 - t / sqrt(2 + t^2).
+    EXPECT_NEAR(studentTTwoSidedP(t, 2.0), 1.0 - t / std::sqrt(2.0 + t * t), 1e-12) << t;
+    EXPECT_DOUBLE_EQ(studentTTwoSidedP(-t, 3.0), studentTTwoSidedP(t, 3.0));  // symmetric
+  }
+}
+
+TEST(Statistics, ManyDegreesOfFreedomApproachTheNormal) {
+  for (double t : {0.5, 1.0, 1.96, 3.0})
+    EXPECT_NEAR(studentTTwoSidedP(t, 1e6), std::erfc(t / std::sqrt(2.0)), 1e-5) << t;
+}
+
+TEST(Statistics, CriticalValuesMatchTheClosedFormsAndTheTables) {
+  // 1 dof: tan(pi (1 - alpha) / 2); 2 dof: t = (1 - a) sqrt(2 / (1 - (1 - a)^2)).
+  EXPECT_NEAR(studentTCritical(0.05, 1.0), std::tan(0.475 * std::numbers::pi), 1e-8);
+  const double q = 0.95;
+  EXPECT_NEAR(studentTCritical(0.05, 2.0), q * std::sqrt(2.0 / (1.0 - q * q)), 1e-8);
+  // Two-sided 5 % points of printed t tables (3, 4, 10, 30 dof).
+  EXPECT_NEAR(studentTCritical(0.05, 3.0), 3.182, 5e-4);
+  EXPECT_NEAR(studentTCritical(0.05, 4.0), 2.776, 5e-4);
+  EXPECT_NEAR(studentTCritical(0.05, 10.0), 2.228, 5e-4);
+  EXPECT_NEAR(studentTCritical(0.05, 30.0), 2.042, 5e-4);
+  EXPECT_NEAR(studentTCritical(0.01, 3.0), 5.841, 5e-4);
+  EXPECT_THROW(studentTCritical(0.0, 3.0), std::invalid_argument);
+  EXPECT_THROW(studentTTwoSidedP(1.0, 0.0), std::invalid_argument);
+}
+
+TEST(Statistics, FourPairsThatPassTwoStandardErrorsAreNotResolvedOnThreeDegreesOfFreedom) {
+  // The four 0.99-lift-step pairs of docs/validation.md: mean +0.775, sd 0.71,
+  // se 0.355; |mean| > 2 se (the normal rule), but t = 2.18 on 3 dof has
+  // p ~ 0.12 (table: 2.353 is the 10 % point, 3.182 the 5 % point).
+  const MeanTest m = meanAgainstZero({1.00, -0.27, 1.04, 1.33});
+  EXPECT_EQ(m.n, 4);
+  EXPECT_NEAR(m.mean, 0.775, 1e-12);
+  ASSERT_TRUE(m.sd && m.se && m.t && m.p && m.resolved);
+  EXPECT_GT(std::abs(m.mean), 2.0 * *m.se);
+  EXPECT_EQ(m.dof, 3);
+  EXPECT_GT(*m.p, 0.10);
+  EXPECT_LT(*m.p, 0.20);
+  EXPECT_FALSE(*m.resolved);
+  // The same mean with a third of the sd: t = 6.0, resolved.
+  const MeanTest tight = meanAgainstZero({0.775 + 0.3, 0.775 - 0.3, 0.775 + 0.1, 0.775 - 0.1});
+  ASSERT_TRUE(tight.resolved);
+  EXPECT_TRUE(*tight.resolved);
+  EXPECT_LT(*tight.p, 0.05);
+  // One value: a mean and nothing else.
+  const MeanTest one = meanAgainstZero({1.0});
+  EXPECT_FALSE(one.sd || one.p || one.resolved);
+}
