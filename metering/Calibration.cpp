@@ -14,12 +14,14 @@
 #include <cerrno>
 #include <cstring>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <map>
 #include <mutex>
 #include <numeric>
+#include <optional>
 #include <regex>
 #include <sstream>
 #include <thread>
@@ -400,6 +402,13 @@ void validateCalibrationConfig(const CalibrationConfig& cfg, bool need_sweep) {
                        std::to_string(cfg.degree + 1) + " --mu-r values");
   }
   if (cfg.replicates < 1 || cfg.replicates > 1000) throw InputError("calibrate: --replicates must be 1..1000");
+  if (!(cfg.checkpoint_every >= 0.0) || !std::isfinite(cfg.checkpoint_every))
+    throw InputError("calibrate: --checkpoint-every must be >= 0 s (0 = no checkpoints)");
+  if (!(cfg.wall_limit >= 0.0) || !std::isfinite(cfg.wall_limit))
+    throw InputError("calibrate: --wall-limit must be >= 0 s");
+  if (cfg.wall_limit > 0.0 && (cfg.runs_dir.empty() || cfg.checkpoint_every == 0.0))
+    throw InputError("calibrate: --wall-limit needs --runs-dir and checkpoints (--checkpoint-every > 0): "
+                     "that is where a stopped run continues from");
   if (cfg.degree < 1 || cfg.degree > 2) throw InputError("calibrate: --fit must be linear or quadratic");
   if (cfg.pair) {
     for (const auto& s : {cfg.pair->first, cfg.pair->second})
@@ -441,6 +450,7 @@ CalibrationResult runCalibration(const CalibrationConfig& cfg,
 
   CalibrationResult res;
   res.runs.resize(jobs.size());
+  const auto t_start = std::chrono::steady_clock::now();
   const int hw = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const int workers = std::clamp(cfg.jobs > 0 ? cfg.jobs : hw, 1, static_cast<int>(jobs.size()));
   std::atomic<size_t> next{0};
@@ -471,24 +481,68 @@ CalibrationResult runCalibration(const CalibrationConfig& cfg,
             // unreadable or partial file: run again
           }
         }
-        if (!have) {
-          const ReposeResult rr = runRepose(rc);
-          auto j = nlohmann::json::parse(reposeJson(rc, rr));
-          j["run_key"] = key;
-          if (!file.empty()) {
-            // Write then rename: an interrupted calibration never leaves a
-            // half-written run that a resume would trust.
-            const auto tmp = std::filesystem::path(file.string() + ".tmp");
-            {
-              std::ofstream f(tmp);
-              f << j.dump(2) << "\n";
-              if (!f) throw InputError(tmp.string() + ": cannot write the run record");
-            }
-            std::error_code ec;
-            std::filesystem::rename(tmp, file, ec);
-            if (ec) spdlog::warn("calibrate: could not keep the run record {}: {}", file.string(), ec.message());
+        // The run's checkpoint (runs_dir only): kept while it runs, continued
+        // from when found, removed once the run record is written.
+        std::filesystem::path ckpt;
+        if (!file.empty() && cfg.checkpoint_every > 0.0) {
+          ckpt = file;
+          ckpt.replace_extension(".ckpt");
+        }
+        std::error_code rm_ec;
+        if (have && !ckpt.empty()) std::filesystem::remove(ckpt, rm_ec);  // left by a stop after the record
+        if (!have && cfg.wall_limit > 0.0) {
+          const double left =
+              cfg.wall_limit - std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+          if (left <= 0.0) {
+            run.stopped = true;
+            run.error = "not started: the calibration's wall limit has passed";
           }
-          run = fromJson(j, jb.mu, jb.seed);
+          rc.wall_limit = std::max(left, 1e-3);
+        }
+        if (!have && !run.stopped) {
+          if (!ckpt.empty()) {
+            rc.checkpoint = ckpt.string();
+            rc.checkpoint_every = cfg.checkpoint_every;
+          }
+          std::optional<ReposeResult> rr;
+          if (!ckpt.empty() && std::filesystem::exists(ckpt)) {
+            rc.resume = ckpt.string();
+            try {
+              rr = runRepose(rc);
+              run.resumed = true;
+            } catch (const InputError& e) {
+              // Another build, other settings or a damaged file: set it aside
+              // and start again (a real configuration error repeats below).
+              spdlog::warn("calibrate: cannot continue {} ({}): starting the run again", ckpt.string(), e.what());
+              std::filesystem::remove(ckpt, rm_ec);
+              rc.resume.clear();
+            }
+          }
+          if (!rr) rr = runRepose(rc);
+          if (rr->stopped) {
+            run.stopped = true;
+            run.error = rr->angle_error;
+          } else {
+            auto j = nlohmann::json::parse(reposeJson(rc, *rr));
+            j["run_key"] = key;
+            if (!file.empty()) {
+              // Write then rename: an interrupted calibration never leaves a
+              // half-written run that a resume would trust.
+              const auto tmp = std::filesystem::path(file.string() + ".tmp");
+              {
+                std::ofstream f(tmp);
+                f << j.dump(2) << "\n";
+                if (!f) throw InputError(tmp.string() + ": cannot write the run record");
+              }
+              std::error_code ec;
+              std::filesystem::rename(tmp, file, ec);
+              if (ec) spdlog::warn("calibrate: could not keep the run record {}: {}", file.string(), ec.message());
+              else if (!ckpt.empty()) std::filesystem::remove(ckpt, rm_ec);
+            }
+            const bool resumed = run.resumed;
+            run = fromJson(j, jb.mu, jb.seed);
+            run.resumed = resumed;
+          }
         }
       } catch (const InputError&) {
         std::lock_guard<std::mutex> lock(mu);
@@ -515,6 +569,15 @@ CalibrationResult runCalibration(const CalibrationConfig& cfg,
   for (auto& t : pool) t.join();
   if (input_error) std::rethrow_exception(input_error);
 
+  for (const auto& r : res.runs) res.stopped += r.stopped ? 1 : 0;
+  if (res.stopped > 0) {
+    // Part of the sweep is missing: a fit now would not be the calibration
+    // asked for. The checkpoints and finished records wait in runs_dir.
+    res.inversion_error = std::to_string(res.stopped) + " of " + std::to_string(res.runs.size()) +
+                          " runs stopped at the wall limit (checkpoints in " + cfg.runs_dir.string() +
+                          "): run the same command again to continue";
+    return res;
+  }
   return fitCalibration(cfg, std::move(res.runs));
 }
 
@@ -843,7 +906,7 @@ std::string calibrationJson(const CalibrationConfig& cfg, const CalibrationResul
     for (const auto& run : r.runs) {
       if (run.mu_r != m) continue;
       nlohmann::json e{{"seed", run.seed}, {"settled", run.settled}, {"wall_time_s", run.wall_time_s},
-                       {"reused", run.reused}};
+                       {"reused", run.reused}, {"resumed", run.resumed}, {"stopped", run.stopped}};
       if (!run.source.empty()) e["source"] = run.source;
       if (run.ok) {
         e["angle_deg"] = run.angle_deg;
@@ -866,6 +929,7 @@ std::string calibrationJson(const CalibrationConfig& cfg, const CalibrationResul
     sweep.push_back(row);
   }
   j["sweep"] = sweep;
+  j["stopped_runs"] = r.stopped;
   if (r.fit.coef.empty()) j["fit"] = nullptr;
   else j["fit"] = {{"degree", r.fit.degree},
               {"coefficients", r.fit.coef},

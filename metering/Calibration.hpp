@@ -93,6 +93,17 @@ struct CalibrationConfig {
   double coverage = 2.0;
   int jobs = 0;                   ///< runs at once (0 = all cores); each run then uses one thread
   std::filesystem::path runs_dir; ///< per-run JSON; finished runs found there are reused (resume)
+  /// With runs_dir: each run in progress keeps a checkpoint there
+  /// (<run>.ckpt, every this many simulated seconds; 0 = none) and a run
+  /// that finds its checkpoint continues from it (bitwise the uninterrupted
+  /// run; a checkpoint of another build or of other settings is set aside
+  /// and the run starts again). Removed when the run is done.
+  double checkpoint_every = 0.5;
+  /// [s] wall time of the whole calibration (0 = none; needs runs_dir and
+  /// checkpoints): runs still going then stop with their checkpoint, runs
+  /// not started are not started, and the result has no fit (`stopped`);
+  /// the same command continues. For batch jobs with a time limit.
+  double wall_limit = 0.0;
   bool quiet = false;
 };
 
@@ -104,6 +115,8 @@ struct CalibrationRun {
   double angle_deg = 0.0, angle_sd_deg = 0.0, pile_height_mm = 0.0;
   double wall_time_s = 0.0;
   bool reused = false;            ///< read back from runs_dir (or --from)
+  bool resumed = false;           ///< continued from its checkpoint in runs_dir
+  bool stopped = false;           ///< stopped at the wall limit (checkpoint kept) or not started
   std::string source;             ///< record file for runs read with loadCalibrationRuns
   std::string error;
 };
@@ -114,6 +127,7 @@ struct CalibrationResult {
   std::optional<Inversion> inversion;
   std::string inversion_error;       ///< why there is no inversion
   bool increasing = false;           ///< the per-value mean angles rise strictly with mu_r
+  int stopped = 0;                   ///< runs stopped at the wall limit: no fit, run again to continue
 };
 
 /// Checks a calibration's settings (InputError on bad ones): values >= 0 and

@@ -164,6 +164,12 @@ int main(int argc, char** argv) {
   cal->add_option("--coverage", cc.coverage, "coverage factor of the reported interval")->capture_default_str();
   cal->add_option("--jobs", cc.jobs, "runs at once (0 = one per core; each run then uses one thread)")->capture_default_str();
   cal->add_option("--runs-dir", cal_runs, "keep one JSON per run here; finished runs are reused (resume)");
+  cal->add_option("--checkpoint-every", cc.checkpoint_every,
+                  "[s] simulated; with --runs-dir each run keeps a checkpoint there and continues from it (0 = none)")
+      ->capture_default_str();
+  cal->add_option("--wall-limit", cc.wall_limit,
+                  "[s] stop the runs with their checkpoints after this much wall time, no fit (exit status 4); "
+                  "the same command continues");
   cal->add_option("--seeds", cc.base.seeds, "seeds per run")->capture_default_str();
   cal->add_option("--lift-speed", cc.base.lift_speed, "cylinder lift speed [m/s]")->capture_default_str();
   std::string cal_lift_step = "fill";
@@ -334,13 +340,21 @@ int main(int argc, char** argv) {
         const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         if (r.ok)
           spdlog::info("calibrate: run {}/{} mu_r {} seed {}: {:.2f} deg{} ({:.0f} s elapsed)", done, total, r.mu_r,
-                       r.seed, r.angle_deg, r.reused ? " (reused)" : "", el);
+                       r.seed, r.angle_deg, r.reused ? " (reused)" : r.resumed ? " (continued from its checkpoint)" : "",
+                       el);
+        else if (r.stopped)
+          spdlog::info("calibrate: run {}/{} mu_r {} seed {}: {} ({:.0f} s elapsed)", done, total, r.mu_r, r.seed,
+                       r.error, el);
         else
           spdlog::warn("calibrate: run {}/{} mu_r {} seed {}: left out: {} ({:.0f} s elapsed)", done, total, r.mu_r,
                        r.seed, r.error, el);
       });
       const std::string js = metering::calibrationJson(cc, res);
       if (!cal_json.empty()) std::ofstream(cal_json) << js << "\n";
+      if (res.stopped > 0) {
+        spdlog::info("calibrate: {}", res.inversion_error);
+        return 4;
+      }
       if (res.fit.coef.empty()) {
         std::fprintf(stderr, "error: %s\n", res.inversion_error.c_str());
         return 3;

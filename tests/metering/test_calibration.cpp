@@ -183,6 +183,93 @@ TEST(Calibration, WritesAParameterFileThatReadsBackWithTheNewValueOnly) {
 // Resume: a second calibration with the same settings reuses every run
 // from the runs folder; a changed setting runs again. Two runs cannot carry
 // a line with its errors: the result says so instead of throwing.
+TEST(Calibration, RunsStoppedAtTheWallLimitContinueFromTheirCheckpointsBitwise) {
+  const auto d = tempDir("ckpt"), plain = tempDir("ckpt_plain");
+  metering::CalibrationConfig c;
+  c.base.shape = "spherical";
+  c.base.seeds = 40;
+  c.base.stiffness_scale = 0.05;
+  c.base.lift_speed = 0.1;
+  c.base.fill_bottom = 0.10;
+  c.base.fill_top = 0.20;
+  c.base.time_limit = 3.0;
+  c.mu_r = {0.1, 0.3};
+  c.replicates = 1;
+  c.jobs = 1;
+  c.base.threads = 1;
+  c.measured = metering::parseMeasuredAngle("20+-1");
+  // The reference: the same sweep without checkpoints.
+  metering::CalibrationConfig ref = c;
+  ref.runs_dir = plain;
+  ref.checkpoint_every = 0.0;
+  const auto want = metering::runCalibration(ref);
+  for (const auto& e : std::filesystem::directory_iterator(plain)) EXPECT_NE(e.path().extension(), ".ckpt");
+
+  c.runs_dir = d;
+  c.checkpoint_every = 0.2;
+  c.wall_limit = 0.05;  // [s]: the first run (about 1 s) stops part way, the second is not started
+  const auto stopped = metering::runCalibration(c);
+  ASSERT_EQ(stopped.runs.size(), 2u);
+  EXPECT_EQ(stopped.stopped, 2);
+  EXPECT_TRUE(stopped.fit.coef.empty());
+  EXPECT_NE(stopped.inversion_error.find("run the same command again"), std::string::npos) << stopped.inversion_error;
+  for (const auto& r : stopped.runs) EXPECT_TRUE(r.stopped && !r.ok);
+  EXPECT_EQ(stopped.runs[1].error.rfind("not started", 0), 0u) << stopped.runs[1].error;
+  EXPECT_EQ(nlohmann::json::parse(metering::calibrationJson(c, stopped))["stopped_runs"], 2);
+  int checkpoints = 0, records = 0;
+  for (const auto& e : std::filesystem::directory_iterator(d))
+    (e.path().extension() == ".ckpt" ? checkpoints : records) += 1;
+  EXPECT_EQ(checkpoints, 1);
+  EXPECT_EQ(records, 0);  // a stopped run leaves no record to be reused
+
+  c.wall_limit = 0.0;
+  const auto done = metering::runCalibration(c);
+  EXPECT_EQ(done.stopped, 0);
+  EXPECT_TRUE(done.runs[0].resumed);
+  EXPECT_FALSE(done.runs[1].resumed);
+  for (size_t k = 0; k < 2; ++k) {
+    EXPECT_FALSE(done.runs[k].stopped);
+    EXPECT_EQ(done.runs[k].ok, want.runs[k].ok);
+    EXPECT_EQ(done.runs[k].angle_deg, want.runs[k].angle_deg) << k;  // bitwise
+    EXPECT_EQ(done.runs[k].pile_height_mm, want.runs[k].pile_height_mm) << k;
+    EXPECT_EQ(done.runs[k].error, want.runs[k].error) << k;
+  }
+  for (const auto& e : std::filesystem::directory_iterator(d))
+    EXPECT_NE(e.path().extension(), ".ckpt") << "a finished run removes its checkpoint";
+  // The records, key by key (the seeds' radial distances to every digit, the
+  // steps, the times), but for the wall time and the neighbour-list builds
+  // (one forced build at the resume).
+  for (const auto& e : std::filesystem::directory_iterator(plain)) {
+    nlohmann::json a, b;
+    std::ifstream(e.path()) >> a;
+    std::ifstream(d / e.path().filename()) >> b;
+    ASSERT_TRUE(a.contains("radial_distance") && a.contains("steps")) << e.path();
+    for (auto* j : {&a, &b}) {
+      j->erase("wall_time_s");
+      j->erase("neighbor_rebuilds");
+    }
+    EXPECT_EQ(a, b) << e.path().filename();
+  }
+
+  // A checkpoint that cannot be continued (damaged, or of another build) is
+  // set aside: the run starts again and gives the same result.
+  const auto first = d / (std::string("spherical_mu0.1_seed") + std::to_string(done.runs[0].seed) + ".json");
+  ASSERT_TRUE(std::filesystem::exists(first));
+  std::filesystem::remove(first);
+  std::ofstream(std::filesystem::path(first).replace_extension(".ckpt")) << "not a checkpoint";
+  const auto again = metering::runCalibration(c);
+  EXPECT_FALSE(again.runs[0].resumed);
+  EXPECT_FALSE(again.runs[0].reused);
+  EXPECT_TRUE(again.runs[1].reused);
+  EXPECT_EQ(again.runs[0].angle_deg, want.runs[0].angle_deg);
+
+  c.runs_dir.clear();
+  c.wall_limit = 10.0;  // nowhere to continue from
+  EXPECT_THROW(metering::runCalibration(c), dem::InputError);
+  std::filesystem::remove_all(d);
+  std::filesystem::remove_all(plain);
+}
+
 TEST(Calibration, ResumesFromTheRunsFolderAndReportsAMissingFit) {
   const auto d = tempDir("resume");
   metering::CalibrationConfig c;
