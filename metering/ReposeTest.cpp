@@ -507,8 +507,14 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
       const auto now = std::chrono::steady_clock::now();
       if (std::chrono::duration<double>(now - last_log).count() > 10.0) {
         last_log = now;
-        spdlog::info("repose: t = {:.3f} s, {} seeds, v_rms {:.2e} m/s, {} inside the tube, {:.0f} steps/s{}", t,
-                     B.size(), vrms, inside,
+        // In the lift: how far the tube has risen against the top of the
+        // seeds outside it (the lift ends once the bottom edge is clear of it).
+        const std::string where =
+            phase == Phase::Lift
+                ? fmt::format(", tube up {:.1f} mm, pile top {:.1f} mm", 1e3 * tube_bottom, 1e3 * std::max(top, 0.0))
+                : std::string();
+        spdlog::info("repose: t = {:.3f} s, {} seeds, v_rms {:.2e} m/s, {} inside the tube{}, {:.0f} steps/s{}", t,
+                     B.size(), vrms, inside, where,
                      static_cast<double>(sim.stepCount() - steps_at_start) /
                          std::chrono::duration<double>(now - t_start).count(),
                      timed ? fmt::format(", step {:.3g} s", sim.timeStep()) : std::string());
