@@ -482,13 +482,15 @@ CalibrationResult runCalibration(const CalibrationConfig& cfg,
           }
         }
         // The run's checkpoint (runs_dir only): kept while it runs, continued
-        // from when found, removed once the run record is written.
+        // from when found (also with checkpoints off: it is work done),
+        // removed once the run record is written.
         std::filesystem::path ckpt;
-        if (!file.empty() && cfg.checkpoint_every > 0.0) {
+        if (!file.empty()) {
           ckpt = file;
           ckpt.replace_extension(".ckpt");
         }
         std::error_code rm_ec;
+        if (!ckpt.empty()) std::filesystem::remove(ckpt.string() + ".tmp", rm_ec);  // a write cut short: garbage
         if (have && !ckpt.empty()) std::filesystem::remove(ckpt, rm_ec);  // left by a stop after the record
         if (!have && cfg.wall_limit > 0.0) {
           const double left =
@@ -500,7 +502,7 @@ CalibrationResult runCalibration(const CalibrationConfig& cfg,
           rc.wall_limit = std::max(left, 1e-3);
         }
         if (!have && !run.stopped) {
-          if (!ckpt.empty()) {
+          if (!ckpt.empty() && cfg.checkpoint_every > 0.0) {
             rc.checkpoint = ckpt.string();
             rc.checkpoint_every = cfg.checkpoint_every;
           }
@@ -510,11 +512,15 @@ CalibrationResult runCalibration(const CalibrationConfig& cfg,
             try {
               rr = runRepose(rc);
               run.resumed = true;
-            } catch (const InputError& e) {
-              // Another build, other settings or a damaged file: set it aside
-              // and start again (a real configuration error repeats below).
-              spdlog::warn("calibrate: cannot continue {} ({}): starting the run again", ckpt.string(), e.what());
-              std::filesystem::remove(ckpt, rm_ec);
+            } catch (const CheckpointError& e) {
+              // Another build, other settings or a damaged file (nothing else:
+              // those errors are thrown before the first step, and any other
+              // error propagates): set it aside, keeping it, and start again.
+              const auto aside = std::filesystem::path(ckpt.string() + ".unusable");
+              std::filesystem::rename(ckpt, aside, rm_ec);
+              if (rm_ec) std::filesystem::remove(ckpt, rm_ec);
+              spdlog::warn("calibrate: cannot continue from {} ({}); set aside as {}, starting the run again",
+                           ckpt.string(), e.what(), aside.filename().string());
               rc.resume.clear();
             }
           }

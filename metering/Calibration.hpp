@@ -96,8 +96,9 @@ struct CalibrationConfig {
   /// With runs_dir: each run in progress keeps a checkpoint there
   /// (<run>.ckpt, every this many simulated seconds; 0 = none) and a run
   /// that finds its checkpoint continues from it (bitwise the uninterrupted
-  /// run; a checkpoint of another build or of other settings is set aside
-  /// and the run starts again). Removed when the run is done.
+  /// run; a checkpoint of another build, of other settings or damaged is
+  /// renamed <run>.ckpt.unusable and the run starts again). A checkpoint
+  /// found is continued from also with 0. Removed when the run is done.
   double checkpoint_every = 0.5;
   /// [s] wall time of the whole calibration (0 = none; needs runs_dir and
   /// checkpoints): runs still going then stop with their checkpoint, runs

@@ -402,7 +402,7 @@ std::vector<LiftSpeedHalving> liftSpeedHalvings(const std::vector<ReposeRecord>&
         h.within_scatter = std::abs(h.change_deg) < *h.scatter_deg;
         h.dof = static_cast<int>(dof);
         h.p_value = changePValue(h.change_deg, *h.change_se_deg, dof);
-        h.resolved = *h.p_value < 0.05;
+        if (h.p_value) h.resolved = *h.p_value < 0.05;  // piles all equal: no test
       }
       for (size_t a : groups[f].members)
         for (size_t b : groups[s].members) {
@@ -597,7 +597,9 @@ std::string summaryMarkdown(const std::vector<ReposeRecord>& records, const std:
       std::string verdict = "no verdict (one pile per speed)";
       if (h.within_scatter) {
         verdict = *h.within_scatter ? "within the scatter" : "beyond the scatter";
-        verdict += *h.resolved ? ", change resolved" : ", change not resolved";
+        verdict += !h.resolved   ? ", no scatter to test the change against"
+                   : *h.resolved ? ", change resolved"
+                                 : ", change not resolved";
       }
       std::string pairs = "none";
       if (h.paired) {
@@ -637,12 +639,13 @@ std::string summaryMarkdown(const std::vector<ReposeRecord>& records, const std:
       const std::string keys = settingLabel(records[groups[p.group].members.front()]);
       add(s, "\nAll same-fill pairs of ", keys, " (scenario ", p.digest.substr(0, 8), "): ", std::to_string(p.test.n),
           ", mean change ", fmt("%+.2f°", p.test.mean));
-      if (p.test.resolved) {
-        add(s, ", sd ", fmt("%.2f°", *p.test.sd), ", se ", fmt("%.2f°", *p.test.se));
-        if (p.test.t) add(s, ", t ", fmt("%.2f", *p.test.t));
-        add(s, " on ", std::to_string(p.test.dof), " dof, two-sided p ", fmt("%.2g", *p.test.p),
+      if (p.test.sd) add(s, ", sd ", fmt("%.2f°", *p.test.sd), ", se ", fmt("%.2f°", *p.test.se));
+      if (p.test.resolved)
+        add(s, ", t ", fmt("%.2f", *p.test.t), " on ", std::to_string(p.test.dof), " dof, two-sided p ",
+            fmt("%.2g", *p.test.p),
             *p.test.resolved ? " (resolved from zero, p < 0.05)" : " (not resolved from zero, p >= 0.05)");
-      }
+      else if (p.test.sd)
+        s += " (all changes equal: no scatter to test against)";
       s += ".\n";
     }
   }

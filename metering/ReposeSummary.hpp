@@ -126,7 +126,8 @@ struct LiftSpeedHalving {
   int dof = 0;
   std::optional<double> p_value;
   /// p < 0.05 (Student's t, not the normal 2-se rule: with 3 degrees of
-  /// freedom |t| must exceed 3.18): the change itself is resolved; empty as above.
+  /// freedom |t| must exceed 3.18): the change itself is resolved; empty as
+  /// above, and when every pile of both groups gave the same angle (se 0).
   std::optional<bool> resolved;
   /// Random seeds at both speeds share the fill (the lift starts from the
   /// same state): their mean paired change, and how many pairs.

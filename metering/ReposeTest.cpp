@@ -351,7 +351,7 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   };
   if (!cfg.resume.empty()) {
     std::ifstream in(cfg.resume, std::ios::binary);
-    if (!in) throw InputError(cfg.resume + ": cannot read the checkpoint: " + std::strerror(errno));
+    if (!in) throw CheckpointError(cfg.resume + ": cannot read the checkpoint: " + std::strerror(errno));
     const std::string where = cfg.resume + ": ";
     try {
       if (dem::bin::getString(in, "the header", 64) != kCheckpointMagic)
@@ -403,8 +403,8 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
         sim.addBody(bi);
       }
       sim.loadState(in);
-    } catch (const InputError& e) {
-      throw InputError(where + e.what());
+    } catch (const InputError& e) {  // includes the solver's loadState checks
+      throw CheckpointError(where + e.what());
     }
     if (phase == Phase::Lift || phase == Phase::Rest) sim.setWallMotion(tube_id, lift);
     steps_at_start = sim.stepCount();

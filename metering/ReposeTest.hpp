@@ -188,6 +188,16 @@ dem::MaterialTable reposeMaterials(const ReposeConfig& cfg);
 /// (shape, shape, mu_r) in a fixed order (the record's `rolling_friction`).
 std::vector<std::tuple<std::string, std::string, double>> rollingFrictionTable(const dem::MaterialTable& mt);
 
+/// The `resume` file cannot be continued from: unreadable, not a checkpoint,
+/// damaged, or written by another build or a run with other settings.
+/// Thrown by runRepose before any step; every other error is a plain
+/// InputError, so a caller may set the file aside and start the run again
+/// on this one only.
+class CheckpointError : public dem::InputError {
+ public:
+  using dem::InputError::InputError;
+};
+
 /// Runs one repose test. Throws dem::InputError for bad configuration.
 ReposeResult runRepose(const ReposeConfig& cfg);
 

@@ -55,7 +55,8 @@ double regularisedBeta(double a, double b, double x) {
 }  // namespace
 
 double studentTTwoSidedP(double t, double dof) {
-  if (!(dof > 0.0)) throw std::invalid_argument("studentTTwoSidedP: degrees of freedom must be > 0");
+  if (!(dof > 0.0) || !std::isfinite(dof))
+    throw std::invalid_argument("studentTTwoSidedP: degrees of freedom must be finite and > 0");
   if (std::isnan(t)) return std::numeric_limits<double>::quiet_NaN();
   if (std::isinf(t)) return 0.0;
   return regularisedBeta(0.5 * dof, 0.5, dof / (dof + t * t));
@@ -64,7 +65,10 @@ double studentTTwoSidedP(double t, double dof) {
 double studentTCritical(double alpha, double dof) {
   if (!(alpha > 0.0 && alpha < 1.0)) throw std::invalid_argument("studentTCritical: alpha must be in (0, 1)");
   double lo = 0.0, hi = 2.0;
-  while (studentTTwoSidedP(hi, dof) > alpha) hi *= 2.0;  // p falls with t
+  while (studentTTwoSidedP(hi, dof) > alpha) {  // p falls with t
+    hi *= 2.0;
+    if (!std::isfinite(hi)) throw std::invalid_argument("studentTCritical: no finite t for this alpha and dof");
+  }
   while (hi - lo > 1e-10 * hi) {
     const double mid = 0.5 * (lo + hi);
     (studentTTwoSidedP(mid, dof) > alpha ? lo : hi) = mid;
@@ -72,8 +76,8 @@ double studentTCritical(double alpha, double dof) {
   return 0.5 * (lo + hi);
 }
 
-double changePValue(double change, double se, double dof) {
-  if (se == 0.0) return change == 0.0 ? 1.0 : 0.0;
+std::optional<double> changePValue(double change, double se, double dof) {
+  if (!(se > 0.0) || !std::isfinite(change)) return std::nullopt;  // no scatter (or none known): no test
   return studentTTwoSidedP(change / se, dof);
 }
 
@@ -90,8 +94,10 @@ MeanTest meanAgainstZero(const std::vector<double>& v, double alpha) {
   m.se = *m.sd / std::sqrt(n);
   m.dof = m.n - 1;
   m.p = changePValue(m.mean, *m.se, m.dof);
-  if (*m.se > 0.0) m.t = m.mean / *m.se;
-  m.resolved = *m.p < alpha;
+  if (m.p) {
+    m.t = m.mean / *m.se;
+    m.resolved = *m.p < alpha;
+  }
   return m;
 }
 

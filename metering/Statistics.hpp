@@ -13,17 +13,19 @@
 namespace seeddem::metering {
 
 /// Two-sided tail probability P(|T| >= |t|) of Student's t with `dof` > 0
-/// degrees of freedom (the regularised incomplete beta function
+/// degrees of freedom, finite (std::invalid_argument otherwise; the regularised incomplete beta function
 /// I_{dof/(dof+t^2)}(dof/2, 1/2), evaluated by its continued fraction).
 double studentTTwoSidedP(double t, double dof);
 
 /// The t with P(|T| >= t) = alpha (0 < alpha < 1), e.g. 3.182 for alpha 0.05
-/// and 3 degrees of freedom; by bisection on studentTTwoSidedP to 1e-10.
+/// and 3 degrees of freedom; by bisection on studentTTwoSidedP to 1e-10
+/// (std::invalid_argument where no finite t exists in double precision).
 double studentTCritical(double alpha, double dof);
 
 /// One-sample test of a mean against zero: the sample's mean, sd (n - 1),
-/// standard error and, with two or more values, t, its degrees of freedom,
-/// the two-sided p and whether p < alpha.
+/// standard error and, with two or more values that are not all equal, t,
+/// its degrees of freedom, the two-sided p and whether p < alpha (identical
+/// values have no scatter to test against: t, p and resolved stay empty).
 struct MeanTest {
   int n = 0;
   double mean = 0.0;
@@ -34,7 +36,8 @@ struct MeanTest {
 MeanTest meanAgainstZero(const std::vector<double>& values, double alpha = 0.05);
 
 /// A difference `change` with standard error `se` on `dof` degrees of
-/// freedom: two-sided p of t = change / se (1 when se = 0 and change = 0).
-double changePValue(double change, double se, double dof);
+/// freedom: two-sided p of t = change / se; empty when se is not > 0 (no
+/// scatter: nothing to test against) or the change is not finite.
+std::optional<double> changePValue(double change, double se, double dof);
 
 }  // namespace seeddem::metering

@@ -180,9 +180,10 @@ TEST(Calibration, WritesAParameterFileThatReadsBackWithTheNewValueOnly) {
   std::filesystem::remove_all(d);
 }
 
-// Resume: a second calibration with the same settings reuses every run
-// from the runs folder; a changed setting runs again. Two runs cannot carry
-// a line with its errors: the result says so instead of throwing.
+// Checkpoints in the runs folder: a calibration stopped at its wall limit
+// leaves a checkpoint and no record; the same calibration again continues
+// that run and gives records equal to an uninterrupted sweep's; a checkpoint
+// that cannot be continued is set aside and the run made again.
 TEST(Calibration, RunsStoppedAtTheWallLimitContinueFromTheirCheckpointsBitwise) {
   const auto d = tempDir("ckpt"), plain = tempDir("ckpt_plain");
   metering::CalibrationConfig c;
@@ -207,13 +208,16 @@ TEST(Calibration, RunsStoppedAtTheWallLimitContinueFromTheirCheckpointsBitwise) 
 
   c.runs_dir = d;
   c.checkpoint_every = 0.2;
-  c.wall_limit = 0.05;  // [s]: the first run (about 1 s) stops part way, the second is not started
+  // [s]: a third of the first run's own wall time (scaled, so that it stops
+  // part way on a fast or a slow machine alike); the second is not started.
+  c.wall_limit = 0.3 * want.runs[0].wall_time_s;
   const auto stopped = metering::runCalibration(c);
   ASSERT_EQ(stopped.runs.size(), 2u);
   EXPECT_EQ(stopped.stopped, 2);
   EXPECT_TRUE(stopped.fit.coef.empty());
   EXPECT_NE(stopped.inversion_error.find("run the same command again"), std::string::npos) << stopped.inversion_error;
   for (const auto& r : stopped.runs) EXPECT_TRUE(r.stopped && !r.ok);
+  EXPECT_EQ(stopped.runs[0].error.rfind("stopped at", 0), 0u) << stopped.runs[0].error;
   EXPECT_EQ(stopped.runs[1].error.rfind("not started", 0), 0u) << stopped.runs[1].error;
   EXPECT_EQ(nlohmann::json::parse(metering::calibrationJson(c, stopped))["stopped_runs"], 2);
   int checkpoints = 0, records = 0;
@@ -262,6 +266,15 @@ TEST(Calibration, RunsStoppedAtTheWallLimitContinueFromTheirCheckpointsBitwise) 
   EXPECT_FALSE(again.runs[0].reused);
   EXPECT_TRUE(again.runs[1].reused);
   EXPECT_EQ(again.runs[0].angle_deg, want.runs[0].angle_deg);
+  const auto ckpt0 = std::filesystem::path(first).replace_extension(".ckpt");
+  EXPECT_FALSE(std::filesystem::exists(ckpt0));
+  ASSERT_TRUE(std::filesystem::exists(ckpt0.string() + ".unusable")) << "set aside, not deleted";
+  {
+    std::ifstream f(ckpt0.string() + ".unusable");
+    std::string text;
+    std::getline(f, text);
+    EXPECT_EQ(text, "not a checkpoint");
+  }
 
   c.runs_dir.clear();
   c.wall_limit = 10.0;  // nowhere to continue from
@@ -270,6 +283,9 @@ TEST(Calibration, RunsStoppedAtTheWallLimitContinueFromTheirCheckpointsBitwise) 
   std::filesystem::remove_all(plain);
 }
 
+// Resume: a second calibration with the same settings reuses every run
+// from the runs folder; a changed setting runs again. Two runs cannot carry
+// a line with its errors: the result says so instead of throwing.
 TEST(Calibration, ResumesFromTheRunsFolderAndReportsAMissingFit) {
   const auto d = tempDir("resume");
   metering::CalibrationConfig c;

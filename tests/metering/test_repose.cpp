@@ -165,17 +165,26 @@ TEST(Repose, ACheckpointedRunResumesBitwise) {
   try {
     metering::runRepose(b);
     FAIL() << "expected an error";
-  } catch (const dem::InputError& e) {
+  } catch (const metering::CheckpointError& e) {  // the file's fault: a caller may set it aside
     EXPECT_NE(std::string(e.what()).find("lift_speed"), std::string::npos) << e.what();
   }
-  // Not a checkpoint; stopping without a checkpoint file.
+  // Not a checkpoint (the file's fault); stopping without a checkpoint file
+  // (the configuration's: a plain InputError, not a CheckpointError).
   std::ofstream(dir / "junk.ckpt") << "not a checkpoint";
   b = smallConfig(1);
   b.resume = (dir / "junk.ckpt").string();
-  EXPECT_THROW(metering::runRepose(b), dem::InputError);
+  EXPECT_THROW(metering::runRepose(b), metering::CheckpointError);
+  b.resume = (dir / "missing.ckpt").string();
+  EXPECT_THROW(metering::runRepose(b), metering::CheckpointError);
   b = smallConfig(1);
   b.stop_at = 0.1;
-  EXPECT_THROW(metering::runRepose(b), dem::InputError);
+  try {
+    metering::runRepose(b);
+    FAIL() << "expected an error";
+  } catch (const metering::CheckpointError&) {
+    FAIL() << "a configuration error reported as the checkpoint's";
+  } catch (const dem::InputError&) {
+  }
   std::filesystem::remove_all(dir);
 }
 

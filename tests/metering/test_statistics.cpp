@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 using namespace seeddem::metering;
@@ -37,6 +38,7 @@ TEST(Statistics, CriticalValuesMatchTheClosedFormsAndTheTables) {
   EXPECT_NEAR(studentTCritical(0.01, 3.0), 5.841, 5e-4);
   EXPECT_THROW(studentTCritical(0.0, 3.0), std::invalid_argument);
   EXPECT_THROW(studentTTwoSidedP(1.0, 0.0), std::invalid_argument);
+  EXPECT_THROW(studentTTwoSidedP(1.0, std::numeric_limits<double>::infinity()), std::invalid_argument);
 }
 
 TEST(Statistics, FourPairsThatPassTwoStandardErrorsAreNotResolvedOnThreeDegreesOfFreedom) {
@@ -57,6 +59,12 @@ TEST(Statistics, FourPairsThatPassTwoStandardErrorsAreNotResolvedOnThreeDegreesO
   ASSERT_TRUE(tight.resolved);
   EXPECT_TRUE(*tight.resolved);
   EXPECT_LT(*tight.p, 0.05);
+  // Equal values: no scatter, so nothing to test against (not "resolved at p 0").
+  const MeanTest equal = meanAgainstZero({0.5, 0.5, 0.5});
+  ASSERT_TRUE(equal.sd);
+  EXPECT_EQ(*equal.sd, 0.0);
+  EXPECT_FALSE(equal.t || equal.p || equal.resolved);
+  EXPECT_FALSE(changePValue(1.0, 0.0, 3.0));
   // One value: a mean and nothing else.
   const MeanTest one = meanAgainstZero({1.0});
   EXPECT_FALSE(one.sd || one.p || one.resolved);
