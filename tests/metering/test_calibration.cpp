@@ -30,6 +30,25 @@ std::filesystem::path tempDir(const std::string& name) {
   return d;
 }
 
+/// Two 40-seed spherical runs at low stiffness and a fast lift (about a
+/// second each): too small a pile for an angle, enough for the machinery.
+metering::CalibrationConfig tinySweep() {
+  metering::CalibrationConfig c;
+  c.base.shape = "spherical";
+  c.base.seeds = 40;
+  c.base.stiffness_scale = 0.05;
+  c.base.lift_speed = 0.1;
+  c.base.fill_bottom = 0.10;
+  c.base.fill_top = 0.20;
+  c.base.time_limit = 3.0;
+  c.mu_r = {0.1, 0.3};
+  c.replicates = 1;
+  c.jobs = 1;
+  c.base.threads = 1;
+  c.measured = metering::parseMeasuredAngle("20+-1");
+  return c;
+}
+
 }  // namespace
 
 TEST(Calibration, LinearFitMatchesTheClosedFormRegression) {
@@ -186,19 +205,7 @@ TEST(Calibration, WritesAParameterFileThatReadsBackWithTheNewValueOnly) {
 // that cannot be continued is set aside and the run made again.
 TEST(Calibration, RunsStoppedAtTheWallLimitContinueFromTheirCheckpointsBitwise) {
   const auto d = tempDir("ckpt"), plain = tempDir("ckpt_plain");
-  metering::CalibrationConfig c;
-  c.base.shape = "spherical";
-  c.base.seeds = 40;
-  c.base.stiffness_scale = 0.05;
-  c.base.lift_speed = 0.1;
-  c.base.fill_bottom = 0.10;
-  c.base.fill_top = 0.20;
-  c.base.time_limit = 3.0;
-  c.mu_r = {0.1, 0.3};
-  c.replicates = 1;
-  c.jobs = 1;
-  c.base.threads = 1;
-  c.measured = metering::parseMeasuredAngle("20+-1");
+  metering::CalibrationConfig c = tinySweep();
   // The reference: the same sweep without checkpoints.
   metering::CalibrationConfig ref = c;
   ref.runs_dir = plain;
@@ -288,20 +295,8 @@ TEST(Calibration, RunsStoppedAtTheWallLimitContinueFromTheirCheckpointsBitwise) 
 // a line with its errors: the result says so instead of throwing.
 TEST(Calibration, ResumesFromTheRunsFolderAndReportsAMissingFit) {
   const auto d = tempDir("resume");
-  metering::CalibrationConfig c;
-  c.base.shape = "spherical";
-  c.base.seeds = 40;
-  c.base.stiffness_scale = 0.05;
-  c.base.lift_speed = 0.1;
-  c.base.fill_bottom = 0.10;
-  c.base.fill_top = 0.20;
-  c.base.time_limit = 3.0;
-  c.mu_r = {0.1, 0.3};
-  c.replicates = 1;
-  c.jobs = 1;
-  c.base.threads = 1;
+  metering::CalibrationConfig c = tinySweep();
   c.runs_dir = d;
-  c.measured = metering::parseMeasuredAngle("20+-1");
   const auto a = metering::runCalibration(c);
   ASSERT_EQ(a.runs.size(), 2u);
   EXPECT_NE(a.runs[0].seed, a.runs[1].seed) << "every run its own random seed";
