@@ -62,20 +62,6 @@ double studentTTwoSidedP(double t, double dof) {
   return regularisedBeta(0.5 * dof, 0.5, dof / (dof + t * t));
 }
 
-double studentTCritical(double alpha, double dof) {
-  if (!(alpha > 0.0 && alpha < 1.0)) throw std::invalid_argument("studentTCritical: alpha must be in (0, 1)");
-  double lo = 0.0, hi = 2.0;
-  while (studentTTwoSidedP(hi, dof) > alpha) {  // p falls with t
-    hi *= 2.0;
-    if (!std::isfinite(hi)) throw std::invalid_argument("studentTCritical: no finite t for this alpha and dof");
-  }
-  while (hi - lo > 1e-10 * hi) {
-    const double mid = 0.5 * (lo + hi);
-    (studentTTwoSidedP(mid, dof) > alpha ? lo : hi) = mid;
-  }
-  return 0.5 * (lo + hi);
-}
-
 std::optional<double> changePValue(double change, double se, double dof) {
   if (!(se > 0.0) || !std::isfinite(change)) return std::nullopt;  // no scatter (or none known): no test
   return studentTTwoSidedP(change / se, dof);

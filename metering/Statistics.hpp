@@ -17,11 +17,6 @@ namespace seeddem::metering {
 /// I_{dof/(dof+t^2)}(dof/2, 1/2), evaluated by its continued fraction).
 double studentTTwoSidedP(double t, double dof);
 
-/// The t with P(|T| >= t) = alpha (0 < alpha < 1), e.g. 3.182 for alpha 0.05
-/// and 3 degrees of freedom; by bisection on studentTTwoSidedP to 1e-10
-/// (std::invalid_argument where no finite t exists in double precision).
-double studentTCritical(double alpha, double dof);
-
 /// One-sample test of a mean against zero: the sample's mean, sd (n - 1),
 /// standard error and, with two or more values that are not all equal, t,
 /// its degrees of freedom, the two-sided p and whether p < alpha (identical

@@ -25,18 +25,14 @@ TEST(Statistics, ManyDegreesOfFreedomApproachTheNormal) {
     EXPECT_NEAR(studentTTwoSidedP(t, 1e6), std::erfc(t / std::sqrt(2.0)), 1e-5) << t;
 }
 
-TEST(Statistics, CriticalValuesMatchTheClosedFormsAndTheTables) {
-  // 1 dof: tan(pi (1 - alpha) / 2); 2 dof: t = (1 - a) sqrt(2 / (1 - (1 - a)^2)).
-  EXPECT_NEAR(studentTCritical(0.05, 1.0), std::tan(0.475 * std::numbers::pi), 1e-8);
-  const double q = 0.95;
-  EXPECT_NEAR(studentTCritical(0.05, 2.0), q * std::sqrt(2.0 / (1.0 - q * q)), 1e-8);
-  // Two-sided 5 % points of printed t tables (3, 4, 10, 30 dof).
-  EXPECT_NEAR(studentTCritical(0.05, 3.0), 3.182, 5e-4);
-  EXPECT_NEAR(studentTCritical(0.05, 4.0), 2.776, 5e-4);
-  EXPECT_NEAR(studentTCritical(0.05, 10.0), 2.228, 5e-4);
-  EXPECT_NEAR(studentTCritical(0.05, 30.0), 2.042, 5e-4);
-  EXPECT_NEAR(studentTCritical(0.01, 3.0), 5.841, 5e-4);
-  EXPECT_THROW(studentTCritical(0.0, 3.0), std::invalid_argument);
+TEST(Statistics, TailProbabilitiesMatchPrintedTables) {
+  // Two-sided 5 % and 1 % points of printed t tables (given to 3 decimals,
+  // so p within 1e-4 of the nominal level).
+  EXPECT_NEAR(studentTTwoSidedP(3.182, 3.0), 0.05, 1e-4);
+  EXPECT_NEAR(studentTTwoSidedP(2.776, 4.0), 0.05, 1e-4);
+  EXPECT_NEAR(studentTTwoSidedP(2.228, 10.0), 0.05, 1e-4);
+  EXPECT_NEAR(studentTTwoSidedP(2.042, 30.0), 0.05, 1e-4);
+  EXPECT_NEAR(studentTTwoSidedP(5.841, 3.0), 0.01, 1e-4);
   EXPECT_THROW(studentTTwoSidedP(1.0, 0.0), std::invalid_argument);
   EXPECT_THROW(studentTTwoSidedP(1.0, std::numeric_limits<double>::infinity()), std::invalid_argument);
 }
