@@ -30,16 +30,14 @@ struct ReposeConfig {
   /// Inter-shape overrides: ("horse-tooth", "prism", 0.0092) etc.
   std::vector<std::tuple<std::string, std::string, double>> pair_mu_r;
   std::uint64_t seed = 1;
-  /// Lift speed [m/s]. Default 0.01 m/s: for spherical seeds halving it
-  /// changes the angle by 0.4 deg (less than the replicate sd), doubling it
-  /// lowers it by 3.3 deg. For horse-tooth seeds halving it raises the mean
-  /// of three same-fill piles by 1.7 deg, more than their pooled sd (1.2 deg)
-  /// and with a 3.5x smaller scatter at 0.005: 0.01 m/s is not quasi-static
-  /// for clumps, and two fills at 0.0025 rose by a further 0.61 and 0.54 deg
-  /// (0.005 not quasi-static either); use 0.005 or slower for clump calibrations
-  /// (docs/validation.md, lift-speed study, which says why the default has
-  /// not moved).
-  double lift_speed = 0.01;
+  /// Lift speed [m/s]. Default 0.005 m/s, the speed the lift-speed study
+  /// picks (docs/validation.md): for horse-tooth clumps halving 0.01 m/s
+  /// raises the mean angle by 1.4 deg (p 0.18 against the pooled sd of the
+  /// piles, not met), halving 0.005 m/s changes it by -0.04 deg (pooled sd
+  /// 1.28 deg, p 0.97: met); for spherical seeds 0.01 m/s already meets it.
+  /// Records made at the earlier default (0.01 m/s) say so in their
+  /// `lift_speed_m_s` and are grouped apart.
+  double lift_speed = 0.005;
   double fill_bottom = 0.30;       ///< [m] insertion slab inside the tube (paper: 300 mm above the floor)
   double fill_top = 0.39;          ///< [m]
   double rate = 500.0;             ///< [seeds/s] (paper: 500 seeds/s)

@@ -365,7 +365,8 @@ namespace {
 
 /// A hand-made `seeddem repose --json` record.
 nlohmann::json runRecord(const std::string& shape, std::uint64_t seed, double angle) {
-  return {{"shape", shape}, {"seed", seed}, {"seeds", 1000}, {"lift_speed_m_s", 0.01}, {"stiffness_scale", 1.0},
+  return {{"shape", shape}, {"seed", seed}, {"seeds", 1000}, {"lift_speed_m_s", metering::ReposeConfig{}.lift_speed},
+          {"stiffness_scale", 1.0},
           {"settled", true}, {"settle_time_s", 8.0}, {"angle_deg", angle}, {"angle_sd_deg", 1.0},
           {"pile_height_mm", 45.0}, {"wall_time_s", 1.0}};
 }
@@ -453,7 +454,7 @@ TEST(Calibration, FitsRunRecordsMadeElsewhere) {
   refused(other, "seeds");
   refused(runRecord("prism", 99, 25.0), "shape");
   other = runRecord("horse-tooth", 99, 25.0);
-  other["lift_speed_m_s"] = 0.005;
+  other["lift_speed_m_s"] = 2.0 * metering::ReposeConfig{}.lift_speed;
   refused(other, "lift_speed");
   other = runRecord("horse-tooth", 2, 25.0);
   other["rolling_friction"] = {{{"pair", {"horse-tooth", "horse-tooth"}}, {"mu_r", pts[1].first}}};
