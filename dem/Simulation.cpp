@@ -16,15 +16,20 @@ namespace seeddem::dem {
 
 namespace {
 
-/// Result of one sphere-sphere or sphere-wall contact, stored per contact and
-/// reduced per sphere in a fixed order afterwards.
+/// Result of one sphere-sphere or sphere-wall contact as the diagnostics read
+/// it (collectContacts, overlapEquivalentSpeed, the saved state).
 struct ContactSlot {
   Vec3 force = Vec3::Zero();      ///< total contact force on sphere i [N]
-  Vec3 torque_i = Vec3::Zero();   ///< torque on i about i's sphere centre (lever + rolling) [N m]
-  Vec3 torque_j = Vec3::Zero();   ///< torque on j about j's sphere centre [N m]
   Vec3 normal_force = Vec3::Zero();
   double overlap = 0.0;
   bool active = false;
+};
+
+/// What the per-sphere reduction adds for one side of a contact: the force on
+/// that sphere [N] and the torque about its centre (lever + rolling) [N m].
+struct ForceTorque {
+  Vec3 force = Vec3::Zero();
+  Vec3 torque = Vec3::Zero();
 };
 
 struct WallKey {
@@ -40,16 +45,13 @@ struct WallKey {
 
 WallKey keyOf(const WallContact& c) { return {c.sphere, c.wall, c.patch}; }
 
-/// Keeps a contact's result for the reductions: the force on sphere i and
-/// the torque on i about its centre xi (lever from the contact point cp plus
-/// rolling). The pair loop adds the torque on j.
-inline void storeResult(ContactSlot& slot, double overlap, const kernels::ContactResult& r, const Vec3& cp,
-                        const Vec3& xi) {
+/// Keeps a contact's result for the diagnostics; returns the force on sphere i.
+inline const Vec3& storeResult(ContactSlot& slot, double overlap, const kernels::ContactResult& r) {
   slot.active = true;
   slot.overlap = overlap;
   slot.normal_force = r.normal_force;
   slot.force = r.normal_force + r.tangential_force;
-  slot.torque_i = (cp - xi).cross(slot.force) + r.roll_torque_i;
+  return slot.force;
 }
 
 /// Spheres per block for wall queries: fixed, so results do not depend on the thread count.
@@ -101,8 +103,15 @@ struct Simulation::Impl {
   /// Invariant: a pair marked 0 has a zero history, so a pair that stays
   /// apart costs no history write.
   std::vector<uint8_t> pair_active;
-  // CSR: for sphere s, entries [csr_start[s], csr_start[s+1]) are pair*2+side.
-  std::vector<int32_t> csr_start, csr_entries;
+  // CSR of the pairs per sphere: sphere s owns entries [csr_start[s],
+  // csr_start[s+1]), one per listed pair it is in, in pair order. The pair
+  // loop writes each touching pair's result for side i to entry
+  // pair_entry[2p] and for side j to pair_entry[2p+1], so the per-sphere
+  // reduction reads its entries in sequence instead of gathering pair
+  // results from all over the list (same values, same order of the sums).
+  std::vector<int32_t> csr_start, pair_entry;
+  std::vector<ForceTorque> entry_result;
+  std::vector<uint8_t> entry_active;  ///< 1 where the entry's pair touched at the last step
   std::vector<Vec3> x_at_build;
   bool list_dirty = true;
   double skin = 0.0;
@@ -114,6 +123,7 @@ struct Simulation::Impl {
     std::vector<WallContact> contacts;
     std::vector<kernels::ContactHistory> history;  // index-aligned with contacts
     std::vector<ContactSlot> slots;                // index-aligned with contacts
+    std::vector<Vec3> torque;                      // on the sphere about its centre [N m], index-aligned
   };
   std::vector<WallBlock> wall_blocks, wall_blocks_prev;
 
@@ -382,12 +392,14 @@ void Simulation::computeForces() {
       ++im.csr_start[static_cast<size_t>(p.j) + 1];
     }
     for (int32_t s = 0; s < ns; ++s) im.csr_start[static_cast<size_t>(s) + 1] += im.csr_start[static_cast<size_t>(s)];
-    im.csr_entries.resize(2 * im.pairs.size());
+    im.pair_entry.resize(2 * im.pairs.size());
     std::vector<int32_t> fill(im.csr_start.begin(), im.csr_start.end() - 1);
     for (size_t p = 0; p < im.pairs.size(); ++p) {
-      im.csr_entries[static_cast<size_t>(fill[static_cast<size_t>(im.pairs[p].i)]++)] = static_cast<int32_t>(2 * p);
-      im.csr_entries[static_cast<size_t>(fill[static_cast<size_t>(im.pairs[p].j)]++)] = static_cast<int32_t>(2 * p + 1);
+      im.pair_entry[2 * p] = fill[static_cast<size_t>(im.pairs[p].i)]++;
+      im.pair_entry[2 * p + 1] = fill[static_cast<size_t>(im.pairs[p].j)]++;
     }
+    im.entry_result.resize(2 * im.pairs.size());
+    im.entry_active.assign(2 * im.pairs.size(), 0);  // set by the pair loop below
     im.x_at_build = spheres_.x;
     im.build_time = time_;
     im.wall_cached.assign(walls_.size(), 0);
@@ -455,10 +467,13 @@ void Simulation::computeForces() {
       }
       kernels::ContactHistory& hist = im.pair_history[static_cast<size_t>(p)];
       uint8_t& was = im.pair_active[static_cast<size_t>(p)];
+      const auto ei = static_cast<size_t>(im.pair_entry[2 * static_cast<size_t>(p)]);
+      const auto ej = static_cast<size_t>(im.pair_entry[2 * static_cast<size_t>(p) + 1]);
       if (!touching) {
         if (was) {
           was = 0;
           hist = {};
+          im.entry_active[ei] = im.entry_active[ej] = 0;
         }
         continue;
       }
@@ -489,8 +504,10 @@ void Simulation::computeForces() {
       const PairConstants& pc = materials_.pairUnchecked(spheres_.material[i], spheres_.material[j]);
       const kernels::ContactResult r = kernels::evaluate(pc, c, hist);
       ++active;
-      storeResult(slot, c.overlap, r, cp, spheres_.x[i]);
-      slot.torque_j = (cp - spheres_.x[j]).cross(-slot.force) + r.roll_torque_j;
+      const Vec3& f = storeResult(slot, c.overlap, r);
+      im.entry_result[ei] = {f, (cp - spheres_.x[i]).cross(f) + r.roll_torque_i};
+      im.entry_result[ej] = {-f, (cp - spheres_.x[j]).cross(-f) + r.roll_torque_j};
+      im.entry_active[ei] = im.entry_active[ej] = 1;
     }
 #pragma omp for schedule(dynamic, 1) nowait
     for (int32_t b = 0; b < static_cast<int32_t>(im.wall_blocks.size()); ++b) {
@@ -532,6 +549,7 @@ size_t Simulation::wallBlockContacts(int32_t b, const SphereView& view) {
     }
   }
   blk.slots.assign(nw, ContactSlot{});
+  blk.torque.assign(nw, Vec3::Zero());
 
   const double dt = dt_;
   size_t active = 0;
@@ -562,7 +580,7 @@ size_t Simulation::wallBlockContacts(int32_t b, const SphereView& view) {
         materials_.pairUnchecked(spheres_.material[i], walls_[static_cast<size_t>(wc.wall)]->material());
     const kernels::ContactResult r = kernels::evaluate(pc, c, blk.history[k]);
     ++active;
-    storeResult(slot, c.overlap, r, cp, spheres_.x[i]);
+    blk.torque[k] = (cp - spheres_.x[i]).cross(storeResult(slot, c.overlap, r)) + r.roll_torque_i;
   }
   return active;
 }
@@ -596,17 +614,10 @@ void Simulation::advanceBodies() {
     for (int32_t s = s0; s < s1; ++s) {
       const auto ss = static_cast<size_t>(s);
       Vec3 f = Vec3::Zero(), t = Vec3::Zero();
-      for (int32_t e = im.csr_start[ss]; e < im.csr_start[ss + 1]; ++e) {
-        const int32_t code = im.csr_entries[static_cast<size_t>(e)];
-        if (!im.pair_active[static_cast<size_t>(code >> 1)]) continue;
-        const ContactSlot& slot = im.pair_slots[static_cast<size_t>(code >> 1)];
-        if ((code & 1) == 0) {
-          f += slot.force;
-          t += slot.torque_i;
-        } else {
-          f -= slot.force;
-          t += slot.torque_j;
-        }
+      for (auto e = static_cast<size_t>(im.csr_start[ss]); e < static_cast<size_t>(im.csr_start[ss + 1]); ++e) {
+        if (!im.entry_active[e]) continue;
+        f += im.entry_result[e].force;
+        t += im.entry_result[e].torque;
       }
       if (!im.wall_blocks.empty()) {
         const auto sb = static_cast<size_t>(s / kWallBlock);
@@ -618,9 +629,10 @@ void Simulation::advanceBodies() {
                                   wc.begin());
         }
         const auto& slots = im.wall_blocks[sb].slots;
+        const auto& torque = im.wall_blocks[sb].torque;
         for (; k < wc.size() && wc[k].sphere == s; ++k) {
           f += slots[k].force;
-          t += slots[k].torque_i;
+          t += torque[k];
         }
       }
       spheres_.force[ss] = f;
@@ -870,6 +882,7 @@ void Simulation::loadStateUnchecked(std::istream& in) {
     getVec(blk.contacts, "the wall contacts", max_contacts);
     exact(blk.history, "wall-contact histories", blk.contacts.size());
     exact(blk.slots, "wall-contact results", blk.contacts.size());
+    blk.torque.assign(blk.contacts.size(), Vec3::Zero());  // recomputed by the next step
     for (const auto& c : blk.contacts)
       if (c.sphere < 0 || static_cast<uint64_t>(c.sphere) >= ns || c.wall < 0 || static_cast<uint64_t>(c.wall) >= nw)
         throw InputError("a wall contact names a sphere or wall that does not exist");
