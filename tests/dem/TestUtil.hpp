@@ -38,6 +38,18 @@ inline dem::PairParameters pairParams(double e, double mu_s, double mu_r = 0.0,
   return p;
 }
 
+/// Seeds (material 0) at the paper's stiffness and plexiglass walls
+/// (material 1); seed-seed rolling friction mu_r with model rm, the paper's
+/// seed-wall pair (EPSD).
+inline dem::MaterialTable seedTable(double mu_r, dem::RollingModel rm = dem::RollingModel::Standard) {
+  dem::MaterialTable mt;
+  mt.addMaterial({"seed", 1197.0, 1.37e8, 0.4});
+  mt.addMaterial({"plexiglass", 2700.0, 2.5e10, 0.4});
+  mt.setPair("seed", "seed", pairParams(0.37, 0.2, mu_r, rm));
+  mt.setPair("seed", "plexiglass", pairParams(0.709, 0.459, 0.0931, dem::RollingModel::Epsd));
+  return mt;
+}
+
 inline int addSphere(dem::Simulation& sim, double r, const Vec3& x, const Vec3& v = Vec3::Zero(),
                      const Vec3& w = Vec3::Zero(), int material = 0) {
   const int t = sim.addTemplate(dem::ClumpTemplate::fromSpheres("sphere", {dem::SphereSpec{Vec3::Zero(), r}}));

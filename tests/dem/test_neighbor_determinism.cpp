@@ -54,11 +54,7 @@ namespace {
 /// Seeds (material 0) and plexiglass walls (material 1) at the paper's
 /// stiffness, seed-seed rolling friction mu_r (standard model).
 dem::Simulation seedSimulation(int threads, double mu_r) {
-  dem::MaterialTable mt;
-  mt.addMaterial({"seed", 1197.0, 1.37e8, 0.4});
-  mt.addMaterial({"plexiglass", 2700.0, 2.5e10, 0.4});
-  mt.setPair("seed", "seed", test::pairParams(0.37, 0.2, mu_r, dem::RollingModel::Standard));
-  mt.setPair("seed", "plexiglass", test::pairParams(0.709, 0.459, 0.0931, dem::RollingModel::Epsd));
+  dem::MaterialTable mt = test::seedTable(mu_r);
   dem::SimulationConfig cfg;
   cfg.threads = threads;
   return dem::Simulation(std::move(mt), cfg);
