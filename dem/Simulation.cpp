@@ -773,7 +773,10 @@ size_t Simulation::activeContactCount() const { return impl_->active_contacts; }
 
 namespace {
 
-constexpr uint64_t kStateMagic = 0x3274617453444553ULL;  // "SEDStat2" (little-endian)
+// "SEDStat3" (little-endian). Format 3 (2026-12-18): result slots without
+// the per-pair torques (they moved to the reduction's entries).
+constexpr uint64_t kStateMagic = 0x3374617453444553ULL;
+constexpr uint64_t kStateMagicFormat2 = 0x3274617453444553ULL;  // "SEDStat2"
 
 }  // namespace
 
@@ -835,6 +838,8 @@ void Simulation::loadStateUnchecked(std::istream& in) {
   auto getVec = [&](auto& v, const char* what, uint64_t max_size) { bin::getVec(in, v, what, max_size); };
   uint64_t magic = 0, nb = 0, ns = 0, nw = 0;
   get(magic, "the header");
+  if (magic == kStateMagicFormat2)
+    throw InputError("an older state format (2, builds before 2026-12-18); continue it with the build that wrote it");
   if (magic != kStateMagic) throw InputError("not a seeddem simulation state");
   get(nb, "the header");
   get(ns, "the header");

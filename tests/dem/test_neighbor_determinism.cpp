@@ -251,4 +251,14 @@ TEST(Determinism, ARunSavedAndRestoredContinuesBitwise) {
   }
   std::stringstream cut(bytes.substr(0, bytes.size() / 2));
   EXPECT_THROW(settlingPile(1).loadState(cut), dem::InputError);
+  // A state in the earlier format (result slots with torques) is named as such.
+  std::string old_format = bytes;
+  old_format[7] = '2';  // "SEDStat3" -> "SEDStat2"
+  std::stringstream s3(old_format);
+  try {
+    settlingPile(1).loadState(s3);
+    FAIL() << "expected an error";
+  } catch (const dem::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("older state format"), std::string::npos) << e.what();
+  }
 }

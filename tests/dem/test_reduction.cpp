@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -124,7 +125,7 @@ TEST(Reduction, CollidingClumpsKeepMomentumAndAngularMomentum) {
   // not used here.
   for (const auto rm : {dem::RollingModel::None, dem::RollingModel::Rvd}) {
     auto sim = seeds(0.05, rm, Vec3::Zero(), 2);
-    addRodCloud(sim, 4, 8.5e-3, Vec3::Zero(), 40.0, 0.2, 5);  // converging at up to 0.5 m/s
+    addRodCloud(sim, 4, 8.5e-3, Vec3::Zero(), 40.0, 0.2, 5);  // converging at up to 0.5 m/s per component
     sim.setTimeStep(4e-6);
     const Totals t0 = totals(sim);
     const double ke0 = sim.kineticEnergy();

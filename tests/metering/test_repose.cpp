@@ -362,7 +362,7 @@ TEST(Repose, ScenarioDigestChangesWithWhatShapesThePileOnly) {
   same([](auto& c) { c.threads = 2; }, "threads");
   same([](auto& c) { c.skin = 1e-3; }, "skin");
   same([](auto& c) { c.seed = 9; }, "random seed");
-  same([](auto& c) { c.lift_speed = 0.005; }, "lift speed (its own key)");
+  same([](auto& c) { c.lift_speed = 2.0 * metering::ReposeConfig{}.lift_speed; }, "lift speed (its own key)");
   same([](auto& c) { c.shape = "prism"; }, "shape (its own key)");
   same([](auto& c) { c.mu_r = 0.01; }, "mu_r (the rolling_friction table)");
   // Settings that do.
