@@ -467,13 +467,14 @@ void Simulation::computeForces() {
       }
       kernels::ContactHistory& hist = im.pair_history[static_cast<size_t>(p)];
       uint8_t& was = im.pair_active[static_cast<size_t>(p)];
-      const auto ei = static_cast<size_t>(im.pair_entry[2 * static_cast<size_t>(p)]);
-      const auto ej = static_cast<size_t>(im.pair_entry[2 * static_cast<size_t>(p) + 1]);
+      // The pair's CSR entries (looked up only when the pair touches or lets go).
+      const auto ei = [&] { return static_cast<size_t>(im.pair_entry[2 * static_cast<size_t>(p)]); };
+      const auto ej = [&] { return static_cast<size_t>(im.pair_entry[2 * static_cast<size_t>(p) + 1]); };
       if (!touching) {
         if (was) {
           was = 0;
           hist = {};
-          im.entry_active[ei] = im.entry_active[ej] = 0;
+          im.entry_active[ei()] = im.entry_active[ej()] = 0;
         }
         continue;
       }
@@ -505,9 +506,10 @@ void Simulation::computeForces() {
       const kernels::ContactResult r = kernels::evaluate(pc, c, hist);
       ++active;
       const Vec3& f = storeResult(slot, c.overlap, r);
-      im.entry_result[ei] = {f, (cp - spheres_.x[i]).cross(f) + r.roll_torque_i};
-      im.entry_result[ej] = {-f, (cp - spheres_.x[j]).cross(-f) + r.roll_torque_j};
-      im.entry_active[ei] = im.entry_active[ej] = 1;
+      const size_t e_i = ei(), e_j = ej();
+      im.entry_result[e_i] = {f, (cp - spheres_.x[i]).cross(f) + r.roll_torque_i};
+      im.entry_result[e_j] = {-f, (cp - spheres_.x[j]).cross(-f) + r.roll_torque_j};
+      im.entry_active[e_i] = im.entry_active[e_j] = 1;
     }
 #pragma omp for schedule(dynamic, 1) nowait
     for (int32_t b = 0; b < static_cast<int32_t>(im.wall_blocks.size()); ++b) {
