@@ -107,7 +107,19 @@ inline Vec3 tangentialForce(const PairConstants& pc, const ContactInput& c, cons
   return f;
 }
 
-/// Rolling slot. Returns torques on i and j.
+/// Whether the rolling slot reads ContactInput::lever_i/lever_j (the EDEM
+/// standard torque arm, and EPSD's inertia below); callers may skip them otherwise.
+inline bool rollingReadsLevers(const PairParameters& p) {
+  return p.rolling_friction != 0.0 &&
+         (p.rolling_model == RollingModel::Standard || p.rolling_model == RollingModel::Epsd);
+}
+/// Whether the rolling slot reads ContactInput::I_roll (EPSD damping only).
+inline bool rollingReadsInertia(const PairParameters& p) {
+  return p.rolling_friction != 0.0 && p.rolling_model == RollingModel::Epsd;
+}
+
+/// Rolling slot. Returns torques on i and j. Reads lever_i/lever_j and I_roll
+/// only where rollingReadsLevers / rollingReadsInertia say so.
 inline void rollingTorque(const PairConstants& pc, const ContactInput& c, double fn, double Sn,
                           Vec3& roll, Vec3& ti, Vec3& tj) {
   const double mu_r = pc.params.rolling_friction;

@@ -196,8 +196,6 @@ int Simulation::addBody(const BodyInit& b) {
     spheres_.radius.push_back(s.radius);
     spheres_.body.push_back(id);
     spheres_.material.push_back(b.material);
-    spheres_.force.push_back(Vec3::Zero());
-    spheres_.torque.push_back(Vec3::Zero());
   }
   impl_->list_dirty = true;
   validated_ = false;
@@ -489,20 +487,27 @@ void Simulation::computeForces() {
       c.v_rel = (bodies_.v[bi] + bodies_.omega[bi].cross(ai)) - (bodies_.v[bj] + bodies_.omega[bj].cross(aj));
       c.R_star = ri * rj / (ri + rj);
       c.m_star = 1.0 / inv_m;
-      c.lever_i = ai.norm();
-      c.lever_j = aj.norm();
       c.omega_i = bodies_.omega[bi];
       c.omega_j = bodies_.omega[bj];
       c.R_roll = c.R_star;
-      // Effective rolling inertia about the contact (Ai et al. 2011, eq. 15 form
-      // with the clump's mean principal moment); a fixed body adds nothing.
-      double inv_I = 0.0;
-      if (bodies_.inv_mass[bi] > 0.0) inv_I += 1.0 / (bodies_.inertia[bi].mean() + bodies_.mass[bi] * c.lever_i * c.lever_i);
-      if (bodies_.inv_mass[bj] > 0.0) inv_I += 1.0 / (bodies_.inertia[bj].mean() + bodies_.mass[bj] * c.lever_j * c.lever_j);
-      c.I_roll = 1.0 / inv_I;
       c.j_is_wall = false;
       c.dt = dt;
       const PairConstants& pc = materials_.pairUnchecked(spheres_.material[i], spheres_.material[j]);
+      // Levers and rolling inertia only where the rolling slot reads them
+      // (two square roots and three divisions per contact otherwise wasted).
+      c.lever_i = c.lever_j = c.I_roll = 0.0;
+      if (kernels::rollingReadsLevers(pc.params)) {
+        c.lever_i = ai.norm();
+        c.lever_j = aj.norm();
+      }
+      if (kernels::rollingReadsInertia(pc.params)) {
+        // Effective rolling inertia about the contact (Ai et al. 2011, eq. 15 form
+        // with the clump's mean principal moment); a fixed body adds nothing.
+        double inv_I = 0.0;
+        if (bodies_.inv_mass[bi] > 0.0) inv_I += 1.0 / (bodies_.inertia[bi].mean() + bodies_.mass[bi] * c.lever_i * c.lever_i);
+        if (bodies_.inv_mass[bj] > 0.0) inv_I += 1.0 / (bodies_.inertia[bj].mean() + bodies_.mass[bj] * c.lever_j * c.lever_j);
+        c.I_roll = 1.0 / inv_I;
+      }
       const kernels::ContactResult r = kernels::evaluate(pc, c, hist);
       ++active;
       const Vec3& f = storeResult(slot, c.overlap, r);
@@ -570,16 +575,17 @@ size_t Simulation::wallBlockContacts(int32_t b, const SphereView& view) {
     c.v_rel = bodies_.v[bi] + bodies_.omega[bi].cross(ai) - wc.wall_velocity;
     c.R_star = ri;
     c.m_star = bodies_.mass[bi];
-    c.lever_i = ai.norm();
-    c.lever_j = 0.0;
     c.omega_i = bodies_.omega[bi];
     c.omega_j = wc.wall_angular_velocity;
     c.R_roll = ri;
-    c.I_roll = bodies_.inertia[bi].mean() + bodies_.mass[bi] * c.lever_i * c.lever_i;
     c.j_is_wall = true;
     c.dt = dt;
     const PairConstants& pc =
         materials_.pairUnchecked(spheres_.material[i], walls_[static_cast<size_t>(wc.wall)]->material());
+    c.lever_i = c.lever_j = c.I_roll = 0.0;
+    if (kernels::rollingReadsLevers(pc.params)) c.lever_i = ai.norm();
+    if (kernels::rollingReadsInertia(pc.params))
+      c.I_roll = bodies_.inertia[bi].mean() + bodies_.mass[bi] * c.lever_i * c.lever_i;
     const kernels::ContactResult r = kernels::evaluate(pc, c, blk.history[k]);
     ++active;
     blk.torque[k] = (cp - spheres_.x[i]).cross(storeResult(slot, c.overlap, r)) + r.roll_torque_i;
@@ -637,8 +643,6 @@ void Simulation::advanceBodies() {
           t += torque[k];
         }
       }
-      spheres_.force[ss] = f;
-      spheres_.torque[ss] = t;
       fb += f;
       tb += (spheres_.x[ss] - bodies_.x[i]).cross(f) + t;
     }

@@ -62,7 +62,9 @@ struct SphereArrays {
   std::vector<Vec3> offset;     ///< centre in the body frame [m]
   std::vector<double> radius;   ///< [m]
   std::vector<int32_t> body, material;
-  std::vector<Vec3> force, torque;  ///< per-step accumulators (torque about the sphere centre)
+  // No per-sphere force arrays: the reduction sums each sphere's contacts
+  // straight into its body (two 24-byte stores per sphere and step saved);
+  // per-contact forces are in collectContacts().
   size_t size() const { return x.size(); }
 };
 
