@@ -610,92 +610,79 @@ void Simulation::advanceBodies() {
   const bool track = im.x_at_build.size() == spheres_.size();
   const auto nb = static_cast<int64_t>(bodies_.size());
   double m2 = 0.0;  // largest squared sphere displacement since the last list build [m^2]
-#pragma omp parallel num_threads(im.threads) reduction(max : m2)
-  {
-    // This thread's wall-contact cursor: block, next contact, last sphere
-    // asked. A thread meets its bodies, and so their spheres, in ascending
-    // order (static schedule), so the cursor moves on from where the last
-    // sphere stopped; a binary search only where the block changes (or the
-    // spheres were to go backwards). Only where to start reading changes, not
-    // what is summed or in which order.
-    size_t blk = im.wall_blocks.size();
+#pragma omp parallel for schedule(static) num_threads(im.threads) reduction(max : m2)
+  for (int64_t b = 0; b < nb; ++b) {
+    const auto i = static_cast<size_t>(b);
+    const int32_t s0 = bodies_.first_sphere[i], s1 = s0 + bodies_.sphere_count[i];
+
+    // Forces and torques: per sphere, then about the body's centre of mass.
+    Vec3 fb = Vec3::Zero(), tb = Vec3::Zero();
+    size_t blk = im.wall_blocks.size();  // block of the wall-contact cursor
     size_t k = 0;
-    int32_t last = -1;
-#pragma omp for schedule(static)
-    for (int64_t b = 0; b < nb; ++b) {
-      const auto i = static_cast<size_t>(b);
-      const int32_t s0 = bodies_.first_sphere[i], s1 = s0 + bodies_.sphere_count[i];
-
-      // Forces and torques: per sphere, then about the body's centre of mass.
-      Vec3 fb = Vec3::Zero(), tb = Vec3::Zero();
-      for (int32_t s = s0; s < s1; ++s) {
-        const auto ss = static_cast<size_t>(s);
-        Vec3 f = Vec3::Zero(), t = Vec3::Zero();
-        for (auto e = static_cast<size_t>(im.csr_start[ss]); e < static_cast<size_t>(im.csr_start[ss + 1]); ++e) {
-          if (!im.entry_active[e]) continue;
-          f += im.entry_result[e].force;
-          t += im.entry_result[e].torque;
-        }
-        if (!im.wall_blocks.empty()) {
-          const auto sb = static_cast<size_t>(s / kWallBlock);
-          const auto& wc = im.wall_blocks[sb].contacts;
-          if (sb != blk || s <= last) {  // a new block: find the sphere's first contact
-            blk = sb;
-            k = static_cast<size_t>(std::lower_bound(wc.begin(), wc.end(), s,
-                                                     [](const WallContact& c, int32_t v) { return c.sphere < v; }) -
-                                    wc.begin());
-          } else {
-            while (k < wc.size() && wc[k].sphere < s) ++k;
-          }
-          last = s;
-          const auto& slots = im.wall_blocks[sb].slots;
-          const auto& torque = im.wall_blocks[sb].torque;
-          for (; k < wc.size() && wc[k].sphere == s; ++k) {
-            f += slots[k].force;
-            t += torque[k];
-          }
-        }
-        fb += f;
-        tb += (spheres_.x[ss] - bodies_.x[i]).cross(f) + t;
+    for (int32_t s = s0; s < s1; ++s) {
+      const auto ss = static_cast<size_t>(s);
+      Vec3 f = Vec3::Zero(), t = Vec3::Zero();
+      for (auto e = static_cast<size_t>(im.csr_start[ss]); e < static_cast<size_t>(im.csr_start[ss + 1]); ++e) {
+        if (!im.entry_active[e]) continue;
+        f += im.entry_result[e].force;
+        t += im.entry_result[e].torque;
       }
-      bodies_.force[i] = fb;
-      bodies_.torque[i] = tb;
-
-      // Integration.
-      Mat3& R = im.R[i];
-      if (!bodies_.fixed[i]) {
-        bodies_.v[i] += (fb * bodies_.inv_mass[i] + g) * dt;
-        bodies_.x[i] += bodies_.v[i] * dt;
-        bodies_.L[i] += tb * dt;
-        const Vec3& I = bodies_.inertia[i];
-        const Vec3& L = bodies_.L[i];
-        Quat& q = bodies_.q[i];
-        const bool isotropic = (I.maxCoeff() - I.minCoeff()) <= 1e-12 * I.maxCoeff();
-        if (isotropic) {
-          const Vec3 w = L / I[0];
-          q = rotationFromVector(w * dt) * q;
-          renormalize(q);
-          R = q.toRotationMatrix();
-          bodies_.omega[i] = w;
-        } else {
-          const Vec3 w0 = angularVelocity(R, I, L);
-          Quat q_half = rotationFromVector(w0 * (0.5 * dt)) * q;
-          renormalize(q_half);
-          const Vec3 w_half = angularVelocity(q_half.toRotationMatrix(), I, L);
-          q = rotationFromVector(w_half * dt) * q;
-          renormalize(q);
-          R = q.toRotationMatrix();
-          bodies_.omega[i] = angularVelocity(R, I, L);
+      if (!im.wall_blocks.empty()) {
+        const auto sb = static_cast<size_t>(s / kWallBlock);
+        const auto& wc = im.wall_blocks[sb].contacts;
+        if (sb != blk) {  // first sphere of the body in this block: find its first contact
+          blk = sb;
+          k = static_cast<size_t>(std::lower_bound(wc.begin(), wc.end(), s,
+                                                   [](const WallContact& c, int32_t v) { return c.sphere < v; }) -
+                                  wc.begin());
+        }
+        const auto& slots = im.wall_blocks[sb].slots;
+        const auto& torque = im.wall_blocks[sb].torque;
+        for (; k < wc.size() && wc[k].sphere == s; ++k) {
+          f += slots[k].force;
+          t += torque[k];
         }
       }
+      fb += f;
+      tb += (spheres_.x[ss] - bodies_.x[i]).cross(f) + t;
+    }
+    bodies_.force[i] = fb;
+    bodies_.torque[i] = tb;
 
-      // Sphere world positions, and how far they moved since the last list build.
-      const Vec3& xb = bodies_.x[i];
-      for (int32_t s = s0; s < s1; ++s) {
-        const auto ss = static_cast<size_t>(s);
-        spheres_.x[ss] = xb + R * spheres_.offset[ss];
-        if (track) m2 = std::max(m2, (spheres_.x[ss] - im.x_at_build[ss]).squaredNorm());
+    // Integration.
+    Mat3& R = im.R[i];
+    if (!bodies_.fixed[i]) {
+      bodies_.v[i] += (fb * bodies_.inv_mass[i] + g) * dt;
+      bodies_.x[i] += bodies_.v[i] * dt;
+      bodies_.L[i] += tb * dt;
+      const Vec3& I = bodies_.inertia[i];
+      const Vec3& L = bodies_.L[i];
+      Quat& q = bodies_.q[i];
+      const bool isotropic = (I.maxCoeff() - I.minCoeff()) <= 1e-12 * I.maxCoeff();
+      if (isotropic) {
+        const Vec3 w = L / I[0];
+        q = rotationFromVector(w * dt) * q;
+        renormalize(q);
+        R = q.toRotationMatrix();
+        bodies_.omega[i] = w;
+      } else {
+        const Vec3 w0 = angularVelocity(R, I, L);
+        Quat q_half = rotationFromVector(w0 * (0.5 * dt)) * q;
+        renormalize(q_half);
+        const Vec3 w_half = angularVelocity(q_half.toRotationMatrix(), I, L);
+        q = rotationFromVector(w_half * dt) * q;
+        renormalize(q);
+        R = q.toRotationMatrix();
+        bodies_.omega[i] = angularVelocity(R, I, L);
       }
+    }
+
+    // Sphere world positions, and how far they moved since the last list build.
+    const Vec3& xb = bodies_.x[i];
+    for (int32_t s = s0; s < s1; ++s) {
+      const auto ss = static_cast<size_t>(s);
+      spheres_.x[ss] = xb + R * spheres_.offset[ss];
+      if (track) m2 = std::max(m2, (spheres_.x[ss] - im.x_at_build[ss]).squaredNorm());
     }
   }
   im.max_disp2 = track ? m2 : std::numeric_limits<double>::infinity();
