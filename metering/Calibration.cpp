@@ -3,6 +3,7 @@
 #include "dem/SeedShapes.hpp"
 #include "dem/Types.hpp"
 #include "metering/ReposeSummary.hpp"
+#include "metering/Statistics.hpp"
 #include "metering/Scenario.hpp"
 #include "metering/SvgPlot.hpp"
 #include "metering/Version.hpp"
@@ -159,6 +160,24 @@ double PolyFit::slope(double x) const {
   double v = 0.0;
   for (size_t k = coef.size(); k-- > 1;) v = v * x + static_cast<double>(k) * coef[k];
   return v;
+}
+
+SlopeTest slopeTest(const PolyFit& fit, double at) {
+  SlopeTest st;
+  st.at = at;
+  st.slope = fit.slope(at);
+  const auto p = static_cast<Eigen::Index>(fit.coef.size());
+  if (fit.covariance.rows() != p || p < 2) return st;
+  Eigen::VectorXd h = Eigen::VectorXd::Zero(p);  // d/dmu of (1, mu, mu^2, ...) at `at`
+  double xp = 1.0;
+  for (Eigen::Index k = 1; k < p; ++k, xp *= at) h[k] = static_cast<double>(k) * xp;
+  st.se = std::sqrt(std::max(0.0, h.dot(fit.covariance * h)));
+  // An exact fit leaves only round-off in se: no scatter, nothing to test.
+  if (st.se > 1e-12 * std::abs(st.slope) && st.se > 0.0 && fit.dof >= 1) {
+    st.t = st.slope / st.se;
+    st.p = changePValue(st.slope, st.se, fit.dof);
+  }
+  return st;
 }
 
 double PolyFit::standardError(double x) const {
@@ -610,6 +629,7 @@ CalibrationResult fitCalibration(const CalibrationConfig& cfg, std::vector<Calib
     if (const auto a = validAngles(res.runs, m); !a.empty()) means.push_back(meanSd(a).first);
   res.increasing = means.size() >= 2;
   for (size_t k = 1; k < means.size(); ++k) res.increasing = res.increasing && means[k] > means[k - 1];
+  res.rise = slopeTest(res.fit, 0.5 * (mus.front() + mus.back()));
   try {
     res.inversion = invertFit(res.fit, mus.front(), mus.back(), cfg.measured, cfg.coverage);
   } catch (const InputError& e) {
@@ -944,6 +964,16 @@ std::string calibrationJson(const CalibrationConfig& cfg, const CalibrationResul
               {"dof", r.fit.dof},
               {"residuals_deg", r.fit.residuals}};
   j["angle_rises_with_mu_r"] = r.increasing;
+  if (r.rise) {
+    auto opt = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
+    j["rise"] = {{"at_mu_r", r.rise->at},
+                 {"slope_deg_per_mu_r", r.rise->slope},
+                 {"slope_se_deg_per_mu_r", r.rise->se},
+                 {"t", opt(r.rise->t)},
+                 {"p_two_sided", opt(r.rise->p)}};
+  } else {
+    j["rise"] = nullptr;
+  }
   if (r.inversion) {
     j["mu_r"] = r.inversion->mu_r;
     j["mu_r_low"] = r.inversion->low_bounded ? nlohmann::json(r.inversion->low) : nlohmann::json(nullptr);

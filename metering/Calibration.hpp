@@ -60,6 +60,17 @@ struct PolyFit {
   double standardError(double x) const;
 };
 
+/// Does the fitted angle rise with mu_r? The fit's slope dA/dmu_r at `at`,
+/// its standard error sqrt(h^T C h) with h = (0, 1, 2 at, 3 at^2, ...),
+/// t = slope / se and the two-sided p of Student's t on the fit's dof. For a
+/// straight line this is the textbook test of the slope, se = s / sqrt(Sxx)
+/// (independent of `at`). Units: deg per unit mu_r.
+struct SlopeTest {
+  double at = 0.0, slope = 0.0, se = 0.0;
+  std::optional<double> t, p;  ///< empty without scatter (se round-off: <= 1e-12 |slope|) or dof < 1
+};
+SlopeTest slopeTest(const PolyFit& fit, double at);
+
 /// Throws dem::InputError if there are fewer than degree + 2 observations or
 /// fewer than degree + 1 distinct x values.
 PolyFit fitPolynomial(const std::vector<double>& x, const std::vector<double>& y, int degree);
@@ -128,6 +139,7 @@ struct CalibrationResult {
   std::optional<Inversion> inversion;
   std::string inversion_error;       ///< why there is no inversion
   bool increasing = false;           ///< the per-value mean angles rise strictly with mu_r
+  std::optional<SlopeTest> rise;     ///< the fit's slope at the middle of the sweep, tested against zero
   int stopped = 0;                   ///< runs stopped at the wall limit: no fit, run again to continue
 };
 

@@ -375,6 +375,9 @@ int main(int argc, char** argv) {
       }
       std::printf("fit: angle = %s, R^2 = %.3f, residual sd %.2f deg (%d dof)\n", fit_text.c_str(), res.fit.r2,
                   res.fit.residual_sd, res.fit.dof);
+      if (res.rise && res.rise->p)
+        std::printf("rise: slope %.4g +- %.3g deg per unit mu_r at mu_r %.4g (t = %.2f, two-sided p = %.3g, %d dof)\n",
+                    res.rise->slope, res.rise->se, res.rise->at, *res.rise->t, *res.rise->p, res.fit.dof);
       if (!res.inversion) {
         std::fflush(stdout);  // the fit line first, then why there is no answer
         std::fprintf(stderr, "error: %s\n", res.inversion_error.c_str());

@@ -5,6 +5,7 @@
 // the known value inside the reported interval.
 #include "metering/Calibration.hpp"
 #include "metering/Scenario.hpp"
+#include "metering/Statistics.hpp"
 
 #include <unistd.h>
 
@@ -79,6 +80,16 @@ TEST(Calibration, LinearFitMatchesTheClosedFormRegression) {
   for (double q : {0.0, 0.004, 0.01})
     EXPECT_NEAR(f.standardError(q), s * std::sqrt(1.0 / n + (q - xb) * (q - xb) / sxx), 1e-10) << q;
   EXPECT_NEAR(f.slope(0.004), b1, 1e-7);
+  // The slope's t test: se = s / sqrt(Sxx) wherever it is asked, Student's t on n - 2 dof.
+  const double se_b1 = s / std::sqrt(sxx);
+  for (double q : {0.0, 0.004, 0.01}) {
+    const auto st = metering::slopeTest(f, q);
+    EXPECT_NEAR(st.slope, b1, 1e-7) << q;
+    EXPECT_NEAR(st.se, se_b1, 1e-9 * se_b1) << q;
+    ASSERT_TRUE(st.t && st.p) << q;
+    EXPECT_NEAR(*st.t, b1 / se_b1, 1e-6) << q;
+    EXPECT_NEAR(*st.p, metering::studentTTwoSidedP(b1 / se_b1, 6.0), 1e-12) << q;
+  }
 
   // Inversion: mu = (theta - b0) / b1, interval theta -/+ k u with
   // u^2 = (sd / sqrt(n_m))^2 + se_fit(mu)^2 mapped through the line.
@@ -115,6 +126,41 @@ TEST(Calibration, QuadraticFitAndInversionAreExactOnAParabola) {
   EXPECT_NEAR(inv.mu_r, (200 - std::sqrt(200.0 * 200 - 4 * 1000 * 7)) / 2000, 1e-9);
   EXPECT_NEAR(inv.low, inv.mu_r, 1e-9);  // no scatter anywhere: a point
   EXPECT_NEAR(inv.high, inv.mu_r, 1e-9);
+}
+
+TEST(Calibration, SlopeTestOfAQuadraticIsTheCentredFitsLinearCoefficient) {
+  // A quadratic with scatter: the slope at q and its standard error equal the
+  // linear coefficient, and its standard error, of the same fit written in
+  // (x - q), computed here from the normal equations directly.
+  const std::vector<double> x{0.0, 0.0, 0.02, 0.02, 0.05, 0.05, 0.1, 0.1, 0.1};
+  const std::vector<double> noise{0.4, -0.3, 0.2, -0.5, 0.6, -0.1, -0.2, 0.3, 0.1};
+  std::vector<double> y;
+  for (size_t i = 0; i < x.size(); ++i) y.push_back(25.0 + 80.0 * x[i] - 300.0 * x[i] * x[i] + noise[i]);
+  const auto f = metering::fitPolynomial(x, y, 2);
+  for (double q : {0.0, 0.05, 0.08}) {
+    Eigen::MatrixXd X(static_cast<Eigen::Index>(x.size()), 3);
+    Eigen::VectorXd Y(static_cast<Eigen::Index>(x.size()));
+    for (size_t i = 0; i < x.size(); ++i) {
+      const double u = x[i] - q;
+      X.row(static_cast<Eigen::Index>(i)) << 1.0, u, u * u;
+      Y[static_cast<Eigen::Index>(i)] = y[i];
+    }
+    const Eigen::MatrixXd XtXi = (X.transpose() * X).inverse();
+    const Eigen::VectorXd c = XtXi * X.transpose() * Y;
+    const double s2 = (Y - X * c).squaredNorm() / static_cast<double>(x.size() - 3);
+    const double se = std::sqrt(s2 * XtXi(1, 1));
+    const auto st = metering::slopeTest(f, q);
+    EXPECT_NEAR(st.slope, c[1], 1e-6 * std::abs(c[1])) << q;
+    EXPECT_NEAR(st.se, se, 1e-6 * se) << q;
+    ASSERT_TRUE(st.p) << q;
+    EXPECT_NEAR(*st.p, metering::studentTTwoSidedP(c[1] / se, 6.0), 1e-6) << q;
+  }
+  // Exact data: no scatter, nothing to test against.
+  std::vector<double> yl;
+  for (double v : x) yl.push_back(10.0 + 50.0 * v);
+  const auto st = metering::slopeTest(metering::fitPolynomial(x, yl, 1), 0.05);
+  EXPECT_NEAR(st.slope, 50.0, 1e-9);
+  EXPECT_FALSE(st.p.has_value());
 }
 
 TEST(Calibration, InversionRefusesATurningFitAndCountsAGridRootOnce) {
