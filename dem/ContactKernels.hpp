@@ -43,6 +43,8 @@ struct ContactInput {
   Vec3 v_rel;          ///< velocity of i's material minus j's at the contact point [m/s]
   double R_star;       ///< effective radius of the two spheres [m]
   double m_star;       ///< effective mass of the two bodies [kg]
+  // Simulation fills lever_i/lever_j and I_roll only where rollingReadsLevers /
+  // rollingReadsInertia (below) say the pair's rolling law reads them, else 0.
   double lever_i;      ///< |contact point - centre of mass of body i| [m]
   double lever_j;      ///< same for body j (unused for walls)
   Vec3 omega_i, omega_j;  ///< body angular velocities (world) [rad/s]; wall: its own

@@ -130,6 +130,63 @@ TEST(Kernels, NoAttraction) {
   EXPECT_EQ(kernels::evaluate(t.pair(0, 0), c, h).fn, 0.0);
 }
 
+TEST(Kernels, RollingLawsReadLeversAndInertiaOnlyWhereTheHelpersSay) {
+  // Simulation fills lever_i/lever_j and I_roll only where rollingReadsLevers
+  // / rollingReadsInertia say the law reads them: with the others zeroed the
+  // result must be the same, bit for bit, for every law, with and without mu_r.
+  MaterialTable t = seedAndPlexiglass();
+  kernels::ContactInput full{};
+  full.n = Vec3(0.0, 0.6, 0.8);
+  full.overlap = 2e-5;
+  full.v_rel = Vec3(0.01, -0.02, 0.03);
+  full.R_star = 2e-3;
+  full.m_star = 1e-4;
+  full.dt = 1e-6;
+  full.lever_i = 3e-3;
+  full.lever_j = 4e-3;
+  full.R_roll = 1e-3;
+  full.I_roll = 1e-9;
+  full.omega_i = Vec3(0.3, 2.0, -0.5);
+  full.omega_j = Vec3(1.0, -0.2, 0.4);
+  for (bool wall : {false, true})
+    for (double mu_r : {0.0, 0.1})
+      for (auto model : {RollingModel::None, RollingModel::Standard, RollingModel::Rvd, RollingModel::Epsd}) {
+        PairParameters p;
+        p.restitution = 0.5;
+        p.static_friction = 0.5;
+        p.rolling_friction = mu_r;
+        p.rolling_model = model;
+        t.setPair(0, 0, p);
+        const PairConstants& pc = t.pair(0, 0);
+        kernels::ContactInput lean = full;
+        lean.j_is_wall = full.j_is_wall = wall;
+        if (!kernels::rollingReadsLevers(pc.params)) lean.lever_i = lean.lever_j = 0.0;
+        if (!kernels::rollingReadsInertia(pc.params)) lean.I_roll = 0.0;
+        kernels::ContactHistory h1, h2;
+        h1.roll = h2.roll = Vec3(1e-9, 0.0, -2e-9);
+        const auto a = kernels::evaluate(pc, full, h1), b = kernels::evaluate(pc, lean, h2);
+        const auto same = [](const Vec3& x, const Vec3& y) { return x == y; };
+        EXPECT_TRUE(a.fn == b.fn && same(a.normal_force, b.normal_force) &&
+                    same(a.tangential_force, b.tangential_force) && same(a.roll_torque_i, b.roll_torque_i) &&
+                    same(a.roll_torque_j, b.roll_torque_j) && same(h1.shear, h2.shear) && same(h1.roll, h2.roll))
+            << "model " << static_cast<int>(model) << ", mu_r " << mu_r << ", wall " << wall;
+        // And the helpers are not vacuous: where they say "reads", zeroing changes the torque.
+        if (kernels::rollingReadsLevers(pc.params) && model == RollingModel::Standard) {
+          kernels::ContactInput zeroed = full;
+          zeroed.lever_i = 0.0;
+          kernels::ContactHistory h3;
+          EXPECT_NE(kernels::evaluate(pc, zeroed, h3).roll_torque_i, a.roll_torque_i);
+        }
+        if (kernels::rollingReadsInertia(pc.params)) {
+          kernels::ContactInput zeroed = full;
+          zeroed.I_roll = 0.0;
+          kernels::ContactHistory h3;
+          h3.roll = Vec3(1e-9, 0.0, -2e-9);
+          EXPECT_NE(kernels::evaluate(pc, zeroed, h3).roll_torque_i, a.roll_torque_i);
+        }
+      }
+}
+
 TEST(Kernels, RollingModels) {
   MaterialTable t = seedAndPlexiglass();
   PairParameters p;

@@ -471,6 +471,13 @@ TEST(Calibration, FitsRunRecordsMadeElsewhere) {
   EXPECT_NEAR(res.fit.coef[0], yb - sxy / sxx * xb, 1e-9);
   ASSERT_TRUE(res.inversion);
   EXPECT_NEAR(res.inversion->mu_r, (25.3 - res.fit.coef[0]) / res.fit.coef[1], 1e-12);
+  // The rise is tested at the middle of the sweep, and the JSON carries it.
+  ASSERT_TRUE(res.rise && res.rise->p);
+  EXPECT_DOUBLE_EQ(res.rise->at, 0.5 * (0.001 + 0.0042));
+  EXPECT_NEAR(res.rise->slope, sxy / sxx, 1e-6);
+  const auto jr = nlohmann::json::parse(metering::calibrationJson(c, res))["rise"];
+  EXPECT_DOUBLE_EQ(jr["at_mu_r"].get<double>(), res.rise->at);
+  EXPECT_DOUBLE_EQ(jr["p_two_sided"].get<double>(), *res.rise->p);
 
   // --mu-r with --from keeps those values; a value without records is an error.
   c.mu_r = {0.001, 0.0042};
@@ -700,6 +707,6 @@ TEST(CalibrationSlow, RecoversAKnownRollingFrictionFromSyntheticMeasurements) {
   EXPECT_LE(inv.high - inv.mu_r, 0.30 * inv.mu_r);
   EXPECT_LE(inv.mu_r - inv.low, 0.30 * inv.mu_r);
   const auto j = nlohmann::json::parse(metering::calibrationJson(c, res));
-  for (const char* k : {"mu_r", "mu_r_low", "mu_r_high", "fit", "sweep"}) EXPECT_TRUE(j.contains(k)) << k;
+  for (const char* k : {"mu_r", "mu_r_low", "mu_r_high", "fit", "rise", "sweep"}) EXPECT_TRUE(j.contains(k)) << k;
   EXPECT_EQ(j["sweep"].size(), 3u);
 }
