@@ -173,7 +173,7 @@ SlopeTest slopeTest(const PolyFit& fit, double at) {
   for (Eigen::Index k = 1; k < p; ++k, xp *= at) h[k] = static_cast<double>(k) * xp;
   st.se = std::sqrt(std::max(0.0, h.dot(fit.covariance * h)));
   // An exact fit leaves only round-off in se: no scatter, nothing to test.
-  if (st.se > 1e-12 * std::abs(st.slope) && st.se > 0.0 && fit.dof >= 1) {
+  if (st.se > 1e-12 * std::abs(st.slope) && fit.dof >= 1) {
     st.t = st.slope / st.se;
     st.p = changePValue(st.slope, st.se, fit.dof);
   }
