@@ -1,7 +1,8 @@
 #pragma once
 // Stateless contact-law kernels. Each function is one slot of the composed
-// Hertz–Mindlin (no slip) model as EDEM documents it (DESIGN.md, "Physics
-// reference"); unit tests call them directly. Units: m, kg, s, N, Pa.
+// Hertz–Mindlin (no slip) model as EDEM documents it (docs/theory.md,
+// "Hertz–Mindlin (no slip), as documented by EDEM" and "Rolling
+// resistance"); unit tests call them directly. Units: m, kg, s, N, Pa.
 #include "dem/ContactModel.hpp"
 #include "dem/MaterialTable.hpp"
 #include "dem/Types.hpp"

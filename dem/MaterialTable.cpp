@@ -88,7 +88,8 @@ void MaterialTable::recompute(int a, int b) {
   const double Gi = mi.shear_modulus, Gj = mj.shear_modulus;
   const double ni = mi.poisson_ratio, nj = mj.poisson_ratio;
   PairConstants& pc = pairs_[static_cast<size_t>(a * size() + b)];
-  // DESIGN.md / EDEM theory reference: effective moduli of the pair.
+  // Effective moduli of the pair, as EDEM's Hertz–Mindlin documents them
+  // (docs/theory.md, "Materials and pairs").
   pc.E_star = 1.0 / ((1.0 - ni * ni) / Ei + (1.0 - nj * nj) / Ej);
   pc.G_star = 1.0 / ((2.0 - ni) / Gi + (2.0 - nj) / Gj);
   const double le = std::log(pc.params.restitution);

@@ -28,7 +28,8 @@ struct PairParameters {
   double rolling_damping = 0.3;   ///< eta_r [-], EPSD only (Ai et al. 2011 model C)
 };
 
-/// Mixed contact constants of a pair, precomputed once (DESIGN.md).
+/// Mixed contact constants of a pair, precomputed once (docs/theory.md,
+/// "Materials and pairs").
 struct PairConstants {
   double E_star = 0.0;  ///< 1/E* = (1-nu_i^2)/E_i + (1-nu_j^2)/E_j [Pa]
   double G_star = 0.0;  ///< 1/G* = (2-nu_i)/G_i + (2-nu_j)/G_j [Pa]

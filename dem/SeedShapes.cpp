@@ -15,7 +15,8 @@ namespace {
 
 constexpr double kMm = 1e-3;  // [m] per mm
 
-// Fig. 5 fits, N(mean, sd) in mm (DESIGN.md "Data from the source study").
+// The paper's Fig. 5 fits, N(mean, sd) in mm (docs/paper.md, "Fig. 5 and
+// equation (20)"; docs/seeds.md on reading the second number as the sd).
 constexpr std::array<SizeDistribution, 2> kHorseToothFits{{
     {"W2", 9.42 * kMm, 0.42 * kMm},
     {"T", 6.34 * kMm, 0.55 * kMm},

@@ -1,8 +1,10 @@
 #pragma once
 // Multi-sphere models of the three Zhengdan 958 seed shapes of the source
-// study (seeds/000_fffaed21d946b895.txt, Table 1, Fig. 5 and Fig. 6): their
-// characteristic sizes, per-seed size sampling and clump construction.
-// The construction is documented in docs/seeds.md.
+// paper ("Particle motion of coated corn seed accumulation process based on
+// discrete element method", Table 1, Fig. 5 and Fig. 6; its numbers are
+// listed in docs/paper.md): their characteristic sizes, per-seed size
+// sampling and clump construction. The construction is documented in
+// docs/seeds.md.
 //
 // Sizes are in metres. Table 1 names: W1 upper (tip/apex) width, W2 lower
 // (crown/base) width, T1/T2 upper/lower thickness, H height (length),

@@ -475,7 +475,7 @@ std::string seedMeterDeviceToml(const SeedMeterParams& p, const SeedMeterMeshes&
     << " suction holes of " << num(p.hole_diameter * 1e3) << " mm on a " << num(p.hole_circle_radius * 1e3)
     << " mm radius; seed box with a " << num(p.floor_angle_deg) << " deg floor; transparent cover\"\n\n";
 
-  // Materials: the source study gives plexiglass only (DESIGN.md, "Data from the source study").
+  // Materials: the source paper gives plexiglass only (its Table 3; docs/paper.md).
   std::vector<std::string> mats = {p.plate_material};
   for (const auto& s : {p.box_material, p.cover_material})
     if (std::find(mats.begin(), mats.end(), s) == mats.end()) mats.push_back(s);

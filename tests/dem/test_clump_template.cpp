@@ -23,7 +23,7 @@ constexpr double kMm = 1e-3;
 
 double sphereVolume(double r) { return 4.0 / 3.0 * kPi * r * r * r; }
 
-// Lens (intersection) volume of two spheres at distance d (DESIGN brief):
+// Lens (intersection) volume of two spheres at distance d (standard closed form):
 // V = pi (r1 + r2 - d)^2 (d^2 + 2 d r2 - 3 r2^2 + 2 d r1 + 6 r1 r2 - 3 r1^2) / (12 d).
 double lensVolume(double r1, double r2, double d) {
   return kPi * (r1 + r2 - d) * (r1 + r2 - d) *

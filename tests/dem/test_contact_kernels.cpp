@@ -1,4 +1,5 @@
-// Tier (a): kernels against closed forms (DESIGN.md physics reference).
+// Tier (a): kernels against closed forms (docs/theory.md: Hertz–Mindlin,
+// damping, rolling and time-step formulas).
 #include "dem/ContactKernels.hpp"
 #include "dem/MaterialTable.hpp"
 #include "dem/TimeStep.hpp"

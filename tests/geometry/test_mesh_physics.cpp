@@ -22,7 +22,7 @@ using dem::Vec3;
 
 namespace {
 
-/// Corn seed and plexiglass as in the source study (DESIGN.md).
+/// Corn seed and plexiglass as in the source paper's Table 3 (docs/paper.md).
 dem::MaterialTable seedAndPlexiglass(double e_wall) {
   dem::MaterialTable t;
   dem::Material seed{"seed", 1197.0, 1.37e8, 0.4};
