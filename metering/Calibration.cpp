@@ -252,29 +252,59 @@ double bisect(const PolyFit& f, double target, double a, double b) {
   return 0.5 * (a + b);
 }
 
-/// First crossing of `target` walking from x0 in direction dir (+1 / -1) up to
-/// `limit`, on a fine grid; nullopt if none.
-std::optional<double> walkTo(const PolyFit& f, double target, double x0, double limit, int steps = 4000) {
+/// First x from x0 towards `limit` (on a fine grid, then bisection) where
+/// g changes sign from <= 0 to > 0; x0 itself when g(x0) is not < 0 (a
+/// degenerate interval); nullopt if g stays <= 0 up to the limit.
+template <class G>
+std::optional<double> walkOut(const G& g, double x0, double limit, int steps = 4000) {
+  double xa = x0, ga = g(xa);
+  if (!(ga < 0.0)) return xa;
   const double h = (limit - x0) / steps;
-  double xa = x0, fa = f.eval(xa) - target;
-  if (fa == 0.0) return xa;
   for (int i = 1; i <= steps; ++i) {
-    const double xb = x0 + h * i, fb = f.eval(xb) - target;
-    if (fb == 0.0) return xb;
-    if ((fa < 0.0) != (fb < 0.0)) return bisect(f, target, xa, xb);
+    const double xb = x0 + h * i, gb = g(xb);
+    if (gb > 0.0) {
+      double a = xa, b = xb;  // g(a) <= 0 < g(b)
+      for (int it = 0; it < 200; ++it) {
+        const double m = 0.5 * (a + b);
+        (g(m) > 0.0 ? b : a) = m;
+      }
+      return 0.5 * (a + b);
+    }
     xa = xb;
-    fa = fb;
   }
   return std::nullopt;
 }
 
 }  // namespace
 
-Inversion invertFit(const PolyFit& fit, double lo, double hi, const MeasuredAngle& measured, double coverage) {
+IntervalMethod parseIntervalMethod(const std::string& text) {
+  if (text == "fieller") return IntervalMethod::Fieller;
+  if (text == "wald") return IntervalMethod::Wald;
+  throw InputError("--interval '" + text + "': expected fieller or wald");
+}
+
+const char* toString(IntervalMethod m) { return m == IntervalMethod::Fieller ? "fieller" : "wald"; }
+
+Inversion invertFit(const PolyFit& fit, double lo, double hi, const MeasuredAngle& measured,
+                    const IntervalOptions& opt) {
   if (!(hi > lo)) throw InputError("calibration: the sweep needs at least two distinct mu_r values");
-  if (!(coverage > 0.0)) throw InputError("calibration: the coverage factor must be > 0");
+  if (opt.coverage && !(*opt.coverage > 0.0)) throw InputError("calibration: the coverage factor must be > 0");
+  if (!(opt.level > 0.0 && opt.level < 1.0)) throw InputError("calibration: the interval level must lie in (0, 1)");
   const double w = hi - lo;
   const double dlo = std::max(0.0, lo - w), dhi = hi + w;  // search domain (mu_r >= 0)
+  const double se_m = measured.standardError();
+  // Combined standard uncertainty of (fit(x) - measured mean), its dof and k.
+  const auto u_at = [&](double x) {
+    const double se_f = fit.standardError(x);
+    return std::sqrt(se_m * se_m + se_f * se_f);
+  };
+  const auto dof_at = [&](double x) {
+    return welchSatterthwaite(se_m, measured.dof(), fit.standardError(x), static_cast<double>(fit.dof));
+  };
+  const auto k_at = [&](double x) {
+    if (opt.coverage) return *opt.coverage;
+    return studentTQuantile(0.5 * (1.0 + opt.level), dof_at(x));
+  };
   // Roots of fit = mean on a grid over the domain.
   std::vector<double> roots;
   const int N = 4000;
@@ -288,57 +318,87 @@ Inversion invertFit(const PolyFit& fit, double lo, double hi, const MeasuredAngl
     xa = xb;
     fa = fb;
   }
+  Inversion inv;
+  inv.options = opt;
+  inv.coverage_from_t = !opt.coverage;
   if (roots.empty()) {
-    char b[320];
+    char b[480];
     const double f0 = fit.eval(0.0);
     if (dlo == 0.0 && fit.eval(dhi) > f0 && f0 > measured.mean) {
-      // Rising response already above the measurement at zero: no mu_r >= 0
-      // will do; the rest of the model (clump shape, sliding friction, ...) is too resistant.
+      // Rising response already above the measurement at zero. Decided by the
+      // interval at mu_r = 0, not by the point estimate: only if the
+      // measurement lies outside fit(0) -/+ k u(0) does no mu_r >= 0 do.
+      const double u0 = u_at(0.0), k0 = k_at(0.0);
+      if (f0 - k0 * u0 > measured.mean) {
+        std::snprintf(b, sizeof b,
+                      "calibration: the fitted angle at mu_r = 0 (%.2f deg, lower end of its interval %.2f deg at "
+                      "k = %.3g) is above the measured %.2f deg: no rolling friction >= 0 reaches it; the clump "
+                      "shape or another parameter makes the pile too steep",
+                      f0, f0 - k0 * u0, k0, measured.mean);
+        throw InputError(b);
+      }
+      inv.at_zero = true;
+      inv.mu_r = 0.0;
+    } else {
       std::snprintf(b, sizeof b,
-                    "calibration: the fitted angle at mu_r = 0 (%.2f deg) is already above the measured %.2f deg: "
-                    "no rolling friction >= 0 reaches it; the clump shape or another parameter makes the pile too steep",
-                    f0, measured.mean);
+                    "calibration: the fitted angle (%.2f deg at mu_r %.4g to %.2f deg at %.4g) does not reach the "
+                    "measured %.2f deg within mu_r [%.4g, %.4g]; widen the sweep",
+                    fit.eval(lo), lo, fit.eval(hi), hi, measured.mean, dlo, dhi);
       throw InputError(b);
     }
-    std::snprintf(b, sizeof b,
-                  "calibration: the fitted angle (%.2f deg at mu_r %.4g to %.2f deg at %.4g) does not reach the "
-                  "measured %.2f deg within mu_r [%.4g, %.4g]; widen the sweep",
-                  fit.eval(lo), lo, fit.eval(hi), hi, measured.mean, dlo, dhi);
-    throw InputError(b);
   }
-  // Prefer a root inside the sweep; more than one there = not monotonic.
-  std::vector<double> inside;
-  for (double r : roots)
-    if (r >= lo && r <= hi) inside.push_back(r);
-  if (inside.size() > 1)
-    throw InputError("calibration: the fitted angle is not monotonic in mu_r over the sweep (several solutions); "
-                     "use a linear fit or a narrower sweep");
-  Inversion inv;
-  inv.coverage = coverage;
-  if (!inside.empty()) {
-    inv.mu_r = inside.front();
-  } else {
-    inv.mu_r = roots.front();
+  if (!inv.at_zero) {
+    // Prefer a root inside the sweep; more than one there = not monotonic.
+    std::vector<double> inside;
     for (double r : roots)
-      if (std::min(std::abs(r - lo), std::abs(r - hi)) < std::min(std::abs(inv.mu_r - lo), std::abs(inv.mu_r - hi)))
-        inv.mu_r = r;
+      if (r >= lo && r <= hi) inside.push_back(r);
+    if (inside.size() > 1)
+      throw InputError("calibration: the fitted angle is not monotonic in mu_r over the sweep (several solutions); "
+                       "use a linear fit or a narrower sweep");
+    if (!inside.empty()) {
+      inv.mu_r = inside.front();
+    } else {
+      inv.mu_r = roots.front();
+      for (double r : roots)
+        if (std::min(std::abs(r - lo), std::abs(r - hi)) < std::min(std::abs(inv.mu_r - lo), std::abs(inv.mu_r - hi)))
+          inv.mu_r = r;
+    }
   }
   const double slope = fit.slope(inv.mu_r);
   if (slope == 0.0) throw InputError("calibration: the fitted angle is flat at the solution; mu_r is not identifiable");
-  const double se_m = measured.standardError(), se_f = fit.standardError(inv.mu_r);
-  inv.angle_uncertainty = std::sqrt(se_m * se_m + se_f * se_f);
-  const double d = coverage * inv.angle_uncertainty;
-  // Walk along the branch through the solution: lower angle target on the side
-  // where the fit decreases.
+  inv.angle_uncertainty = u_at(inv.mu_r);
+  inv.dof = dof_at(inv.mu_r);
+  inv.coverage = k_at(inv.mu_r);
+  const double k = inv.coverage, u = inv.angle_uncertainty;
   const double far_lo = std::max(0.0, lo - 10.0 * w), far_hi = hi + 10.0 * w;
-  const double t_left = slope > 0.0 ? measured.mean - d : measured.mean + d;
-  const double t_right = slope > 0.0 ? measured.mean + d : measured.mean - d;
-  const auto left = walkTo(fit, t_left, inv.mu_r, far_lo);
-  const auto right = walkTo(fit, t_right, inv.mu_r, far_hi);
+  std::optional<double> left, right;
+  if (opt.method == IntervalMethod::Fieller) {
+    // {mu : (fit(mu) - mean)^2 <= k^2 u(mu)^2}, walked out from the solution
+    // (k fixed at its value there).
+    const auto g = [&](double x) {
+      const double d = fit.eval(x) - measured.mean, ux = u_at(x);
+      return d * d - k * k * ux * ux;
+    };
+    left = inv.at_zero ? std::optional<double>(0.0) : walkOut(g, inv.mu_r, far_lo);
+    right = walkOut(g, inv.mu_r, far_hi);
+  } else {
+    // fit(mu) = mean -/+ k u(solution): the lower angle target on the side
+    // where the fit decreases.
+    const double t_left = slope > 0.0 ? measured.mean - k * u : measured.mean + k * u;
+    const double t_right = slope > 0.0 ? measured.mean + k * u : measured.mean - k * u;
+    const auto outside = [&](double target, double sgn) {
+      return [&fit, target, sgn](double x) { return sgn * (fit.eval(x) - target); };
+    };
+    // Left of the solution the fit (rising) is above t_left until it crosses it.
+    left = inv.at_zero ? std::optional<double>(0.0)
+                       : walkOut(outside(t_left, slope > 0.0 ? -1.0 : 1.0), inv.mu_r, far_lo);
+    right = walkOut(outside(t_right, slope > 0.0 ? 1.0 : -1.0), inv.mu_r, far_hi);
+  }
   inv.low = left ? *left : far_lo;
   inv.high = right ? *right : far_hi;
-  inv.low_bounded = left.has_value();
+  inv.low_bounded = left.has_value() || far_lo == 0.0;  // mu_r >= 0 bounds it at zero
   inv.high_bounded = right.has_value();
+  if (!left && far_lo == 0.0) inv.low = 0.0;
   inv.extrapolated = inv.mu_r < lo || inv.mu_r > hi || inv.low < lo || inv.high > hi || !left || !right;
   return inv;
 }
@@ -631,7 +691,7 @@ CalibrationResult fitCalibration(const CalibrationConfig& cfg, std::vector<Calib
   for (size_t k = 1; k < means.size(); ++k) res.increasing = res.increasing && means[k] > means[k - 1];
   res.rise = slopeTest(res.fit, 0.5 * (mus.front() + mus.back()));
   try {
-    res.inversion = invertFit(res.fit, mus.front(), mus.back(), cfg.measured, cfg.coverage);
+    res.inversion = invertFit(res.fit, mus.front(), mus.back(), cfg.measured, cfg.interval);
   } catch (const InputError& e) {
     res.inversion_error = e.what();
   }
@@ -690,7 +750,7 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
 
   std::vector<CalibrationRun> runs;
   std::string skipped;  // why the first record of another test was skipped
-  int n_skipped = 0;
+  int n_skipped = 0, n_unidentified = 0;
   std::map<std::string, int> code_versions;  // records per code_version (records before it have none)
   const dem::ClumpResolution want_clump = effectiveClump(probe);
   const std::string want_scenario = reposeScenarioDigest(probe);
@@ -819,6 +879,13 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
         throw OtherTest(where + "made before records carried a scenario digest, so taken as the default scenario, "
                                 "but this calibration changes the fill, tube, rest criterion or angle settings");
       }
+      if (!cfg.include_unidentified && (!j.contains("code_version") || !j.contains("scenario_digest"))) {
+        ++n_unidentified;
+        throw OtherTest(where + "no " +
+                        std::string(!j.contains("code_version") ? "code_version" : "scenario_digest") +
+                        " (made before records carried it): which build and scenario made it is unknown; "
+                        "--include-unidentified fits it as a run of the default scenario");
+      }
       const std::uint64_t seed = j["seed"].get<std::uint64_t>();
       if (j.contains("run_key")) {
         // A calibration's own record: its key must be this calibration's.
@@ -849,6 +916,10 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
                  "as scatter",
                  code_versions.size(), list);
   }
+  if (n_unidentified > 0)
+    spdlog::warn("calibrate: {} record{} of this test left out of the fit: no code_version or scenario_digest "
+                 "(--include-unidentified fits them as runs of the default scenario)",
+                 n_unidentified, n_unidentified == 1 ? "" : "s");
   if (runs.empty())
     throw InputError("calibrate: none of the " + std::to_string(n_skipped) +
                      " run records found belongs to this calibration (first: " + skipped + ")");
@@ -980,6 +1051,14 @@ std::string calibrationJson(const CalibrationConfig& cfg, const CalibrationResul
     j["mu_r_high"] = r.inversion->high_bounded ? nlohmann::json(r.inversion->high) : nlohmann::json(nullptr);
     j["angle_uncertainty_deg"] = r.inversion->angle_uncertainty;
     j["coverage_factor"] = r.inversion->coverage;
+    j["interval"] = {{"method", toString(r.inversion->options.method)},
+                     {"level", r.inversion->coverage_from_t ? nlohmann::json(r.inversion->options.level)
+                                                            : nlohmann::json(nullptr)},
+                     {"coverage_factor", r.inversion->coverage},
+                     {"coverage_from", r.inversion->coverage_from_t ? "student_t" : "--coverage"},
+                     {"dof_effective", std::isinf(r.inversion->dof) ? nlohmann::json(nullptr)
+                                                                    : nlohmann::json(r.inversion->dof)}};
+    j["mu_r_at_zero_bound"] = r.inversion->at_zero;
     j["extrapolated"] = r.inversion->extrapolated;
   } else {
     j["mu_r"] = nullptr;

@@ -4,8 +4,10 @@
 // replicate repose tests per value with different random seeds, fit the
 // angle as a polynomial in mu_r over all replicate values, and invert the fit
 // at the measured angle. The reported interval combines the measurement's
-// standard error and the fit's standard error at the solution (which carries
-// the replicate scatter), times a coverage factor.
+// standard error and the fit's standard error (which carries the replicate
+// scatter); by default it is the exact inverse (Fieller-type) interval at
+// 95 % with the Student-t quantile of the Welch-Satterthwaite degrees of
+// freedom (docs/calibration.md, "Interval").
 //
 // The numerical parts (fit, inversion, parsing) are free functions so that
 // they can be tested against closed forms without running simulations.
@@ -14,6 +16,7 @@
 #include <Eigen/Dense>
 
 #include <cmath>
+#include <limits>
 
 #include <cstdint>
 #include <filesystem>
@@ -33,6 +36,9 @@ struct MeasuredAngle {
   std::vector<double> values;  ///< raw replicate values if given
   /// Standard error of the mean [deg].
   double standardError() const { return n > 0 ? sd / std::sqrt(static_cast<double>(n)) : sd; }
+  /// Degrees of freedom of that standard error: n - 1 for n >= 2 tests; a
+  /// single value's sd ("25.3+-0.62") is taken as known (+infinity).
+  double dof() const { return n >= 2 ? n - 1.0 : std::numeric_limits<double>::infinity(); }
 };
 
 /// Accepts "25.3+-0.62" (n = 1: the sd is taken as the uncertainty of one
@@ -75,21 +81,58 @@ SlopeTest slopeTest(const PolyFit& fit, double at);
 /// fewer than degree + 1 distinct x values.
 PolyFit fitPolynomial(const std::vector<double>& x, const std::vector<double>& y, int degree);
 
+/// How the calibration interval is built (docs/calibration.md, "Interval").
+enum class IntervalMethod {
+  /// Exact inverse interval (Fieller 1954; Draper & Smith, "inverse
+  /// prediction"): every mu_r whose fitted angle is within k u(mu_r) of the
+  /// measured mean, u(mu)^2 = se(measured)^2 + se_fit(mu)^2. For a line this
+  /// is the root set of a quadratic; it is unbounded when the slope is not
+  /// resolved at the chosen level.
+  Fieller,
+  /// Linearised: fit(mu) = mean -/+ k u with u fixed at the solution.
+  Wald,
+};
+
+struct IntervalOptions {
+  IntervalMethod method = IntervalMethod::Fieller;
+  double level = 0.95;              ///< two-sided confidence of the interval
+  /// An explicit coverage factor k (`--coverage`) instead of the Student-t
+  /// quantile t((1 + level) / 2, nu_eff).
+  std::optional<double> coverage;
+};
+
 struct Inversion {
   double mu_r = 0.0, low = 0.0, high = 0.0;
-  double angle_uncertainty = 0.0;  ///< combined standard uncertainty of the target angle [deg]
-  double coverage = 2.0;
+  double angle_uncertainty = 0.0;  ///< combined standard uncertainty u of the target angle at mu_r [deg]
+  double coverage = 2.0;           ///< k used: t((1 + level) / 2, dof) or the explicit override
+  double dof = 0.0;                ///< Welch-Satterthwaite dof of u at mu_r (+infinity: none estimated)
+  bool coverage_from_t = true;     ///< k is the t quantile (false: the --coverage override)
+  IntervalOptions options;
   bool extrapolated = false;       ///< some end of the interval lies outside the sweep range
-  /// False if the fit never reaches mean -/+ coverage * u on that side within
-  /// ten sweep widths (the interval is open there; JSON null).
+  /// The unconstrained solution lies below mu_r = 0 (the fit at 0 is above
+  /// the measurement) but the measurement is inside the interval at 0: the
+  /// point estimate is clipped to 0 and the interval starts there.
+  bool at_zero = false;
+  /// False if the interval is open on that side within ten sweep widths
+  /// (JSON null); the lower end at mu_r = 0 is bounded by mu_r >= 0.
   bool low_bounded = true, high_bounded = true;
 };
 
 /// Solves fit(mu) = measured.mean on [lo, hi] (extended by one range width on
-/// each side, flagged as extrapolated). u^2 = se(measured)^2 + se_fit(mu)^2;
-/// the interval solves fit(mu) = mean -/+ coverage * u. Throws dem::InputError
-/// if the fit does not reach the measured angle or is not monotonic there.
-Inversion invertFit(const PolyFit& fit, double lo, double hi, const MeasuredAngle& measured, double coverage = 2.0);
+/// each side, flagged as extrapolated) and builds the interval of `opt`,
+/// k from the t quantile on nu_eff = Welch-Satterthwaite(se_measured on
+/// measured.dof(), se_fit(mu) on fit.dof). Throws dem::InputError if the fit
+/// does not reach the measured angle or is not monotonic there. A rising fit
+/// whose angle at mu_r = 0 is above the measurement is an InputError ("no
+/// rolling friction >= 0 reaches it") only when the measurement lies outside
+/// the interval there, fit(0) - k u(0) > mean; otherwise the result is
+/// mu_r = 0 with at_zero set.
+Inversion invertFit(const PolyFit& fit, double lo, double hi, const MeasuredAngle& measured,
+                    const IntervalOptions& opt = {});
+
+/// "fieller" | "wald"; InputError otherwise.
+IntervalMethod parseIntervalMethod(const std::string& text);
+const char* toString(IntervalMethod m);
 
 struct CalibrationConfig {
   ReposeConfig base;  ///< shape, seeds, lift speed, params, ... of every run
@@ -101,7 +144,11 @@ struct CalibrationConfig {
   std::uint64_t first_seed = 1;   ///< run (value k, replicate r) uses seed first_seed + k * replicates + r
   MeasuredAngle measured;
   int degree = 1;                 ///< 1 linear, 2 quadratic
-  double coverage = 2.0;
+  IntervalOptions interval;       ///< Fieller at 95 % with the t quantile unless overridden
+  /// --from: also fit records that carry no code_version or scenario_digest
+  /// (taken as the default scenario); by default they are left out (counted
+  /// in a warning) and a named one is refused.
+  bool include_unidentified = false;
   int jobs = 0;                   ///< runs at once (0 = all cores); each run then uses one thread
   std::filesystem::path runs_dir; ///< per-run JSON; finished runs found there are reused (resume)
   /// With runs_dir: each run in progress keeps a checkpoint there

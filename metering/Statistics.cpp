@@ -1,5 +1,6 @@
 #include "metering/Statistics.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -60,6 +61,34 @@ double studentTTwoSidedP(double t, double dof) {
   if (std::isnan(t)) return std::numeric_limits<double>::quiet_NaN();
   if (std::isinf(t)) return 0.0;
   return regularisedBeta(0.5 * dof, 0.5, dof / (dof + t * t));
+}
+
+double studentTQuantile(double prob, double dof) {
+  if (!(prob > 0.0 && prob < 1.0)) throw std::invalid_argument("studentTQuantile: the probability must lie in (0, 1)");
+  if (!(dof > 0.0) || std::isnan(dof)) throw std::invalid_argument("studentTQuantile: degrees of freedom must be > 0");
+  if (prob == 0.5) return 0.0;
+  // Two-sided tail of |t| that leaves `prob` below t (symmetry for prob < 0.5).
+  const double tail = 2.0 * std::min(prob, 1.0 - prob);
+  const auto two_sided = [dof](double t) {
+    return std::isinf(dof) ? std::erfc(t / std::sqrt(2.0)) : studentTTwoSidedP(t, dof);
+  };
+  double lo = 0.0, hi = 1.0;
+  while (two_sided(hi) > tail && hi < 1e12) hi *= 2.0;  // bracket: the tail falls with t
+  for (int it = 0; it < 200 && hi - lo > 1e-12 * hi; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (two_sided(mid) > tail ? lo : hi) = mid;
+  }
+  const double t = 0.5 * (lo + hi);
+  return prob > 0.5 ? t : -t;
+}
+
+double welchSatterthwaite(double u1, double dof1, double u2, double dof2) {
+  const double a = u1 * u1, b = u2 * u2;
+  // A term without uncertainty (u = 0) or with a known sd (dof = inf) adds nothing.
+  const auto term = [](double v, double dof) { return v == 0.0 || std::isinf(dof) ? 0.0 : v * v / dof; };
+  const double den = term(a, dof1) + term(b, dof2);
+  if (!(den > 0.0)) return std::numeric_limits<double>::infinity();
+  return (a + b) * (a + b) / den;
 }
 
 std::optional<double> changePValue(double change, double se, double dof) {

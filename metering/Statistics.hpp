@@ -17,6 +17,19 @@ namespace seeddem::metering {
 /// I_{dof/(dof+t^2)}(dof/2, 1/2), evaluated by its continued fraction).
 double studentTTwoSidedP(double t, double dof);
 
+/// Quantile of Student's t: the t with P(T <= t) = `prob`, 0 < prob < 1, on
+/// `dof` > 0 degrees of freedom; dof = +infinity gives the standard normal
+/// quantile. Found by bisection on studentTTwoSidedP (a monotone function of
+/// |t|) to 1e-12 relative; std::invalid_argument for prob or dof out of range.
+/// Example: studentTQuantile(0.975, 2) = 4.3027 (two-sided 95 %, 2 dof).
+double studentTQuantile(double prob, double dof);
+
+/// Welch-Satterthwaite effective degrees of freedom of the combined standard
+/// uncertainty u^2 = u1^2 + u2^2 of two independent estimates with dof1, dof2
+/// degrees of freedom (either may be +infinity, a known sd):
+/// nu = u^4 / (u1^4 / dof1 + u2^4 / dof2). +infinity when both terms vanish.
+double welchSatterthwaite(double u1, double dof1, double u2, double dof2);
+
 /// One-sample test of a mean against zero: the sample's mean, sd (n - 1),
 /// standard error and, with two or more values that are not all equal, t,
 /// its degrees of freedom, the two-sided p and whether p < alpha (identical

@@ -97,7 +97,10 @@ TEST(Calibration, LinearFitMatchesTheClosedFormRegression) {
   m.mean = 15.5;
   m.sd = 0.6;
   m.n = 5;
-  const auto inv = metering::invertFit(f, 0.001, 0.007, m, 2.0);
+  metering::IntervalOptions wald;
+  wald.method = metering::IntervalMethod::Wald;
+  wald.coverage = 2.0;
+  const auto inv = metering::invertFit(f, 0.001, 0.007, m, wald);
   const double mu = (15.5 - b0) / b1;
   EXPECT_NEAR(inv.mu_r, mu, 1e-9);
   const double se_fit = s * std::sqrt(1.0 / n + (mu - xb) * (mu - xb) / sxx);  // closed form at mu
@@ -106,6 +109,89 @@ TEST(Calibration, LinearFitMatchesTheClosedFormRegression) {
   EXPECT_NEAR(inv.low, mu - 2.0 * u / b1, 1e-9);
   EXPECT_NEAR(inv.high, mu + 2.0 * u / b1, 1e-9);
   EXPECT_FALSE(inv.extrapolated);
+  EXPECT_FALSE(inv.coverage_from_t);
+
+  // Fieller with the same explicit k: the roots of the quadratic
+  // (b0 + b1 x - m)^2 = k^2 (se_m^2 + s^2 (1/n + (x - xbar)^2 / Sxx)),
+  // i.e. A x^2 + B x + C = 0 with
+  //   A = b1^2 - k^2 s^2 / Sxx,
+  //   B = 2 b1 (b0 - m) + 2 k^2 s^2 xbar / Sxx,
+  //   C = (b0 - m)^2 - k^2 (se_m^2 + s^2 / n + s^2 xbar^2 / Sxx).
+  for (double k : {2.0, 3.5}) {
+    metering::IntervalOptions fieller;
+    fieller.coverage = k;
+    const auto fi = metering::invertFit(f, 0.001, 0.007, m, fieller);
+    const double k2 = k * k, s2 = s * s, se_m2 = 0.36 / 5, d0 = b0 - 15.5;
+    const double A = b1 * b1 - k2 * s2 / sxx, B = 2 * b1 * d0 + 2 * k2 * s2 * xb / sxx,
+                 C = d0 * d0 - k2 * (se_m2 + s2 / n + s2 * xb * xb / sxx);
+    ASSERT_GT(A, 0.0) << k;  // the slope is resolved: a bounded interval
+    const double disc = std::sqrt(B * B - 4 * A * C);
+    EXPECT_NEAR(fi.mu_r, mu, 1e-9);
+    EXPECT_NEAR(fi.low, (-B - disc) / (2 * A), 1e-9) << k;
+    EXPECT_NEAR(fi.high, (-B + disc) / (2 * A), 1e-9) << k;
+    EXPECT_TRUE(fi.low_bounded && fi.high_bounded);
+  }
+}
+
+TEST(Calibration, DefaultIntervalUsesTheTQuantileOfTheWelchSatterthwaiteDof) {
+  // Four points on a line: 2 residual dof. With an exact measurement (sd 0)
+  // u is the fit's alone, nu = 2 and k = t(0.975, 2) = 0.95 / sqrt(2 0.975 0.025) = 4.3027,
+  // not the 2 that "about 95 %" would suggest.
+  const std::vector<double> x{0.0, 0.0, 0.1, 0.1};
+  const std::vector<double> y{24.6, 25.4, 28.5, 29.5};
+  const auto f = metering::fitPolynomial(x, y, 1);
+  ASSERT_EQ(f.dof, 2);
+  MeasuredAngle exact;
+  exact.mean = 27.0;
+  metering::IntervalOptions wald;
+  wald.method = metering::IntervalMethod::Wald;
+  const auto a = metering::invertFit(f, 0.0, 0.1, exact, wald);
+  EXPECT_NEAR(a.dof, 2.0, 1e-12);
+  EXPECT_NEAR(a.coverage, 0.95 / std::sqrt(2 * 0.975 * 0.025), 1e-9);
+  EXPECT_TRUE(a.coverage_from_t);
+  EXPECT_NEAR(a.high - a.mu_r, a.coverage * a.angle_uncertainty / f.coef[1], 1e-9);
+  // Five measured values (4 dof): nu = u^4 / (se_m^4 / 4 + se_f^4 / 2), the t quantile of that.
+  const auto m = metering::parseMeasuredAngle("26.5,27.5,27.0,26.8,27.2");
+  const auto b = metering::invertFit(f, 0.0, 0.1, m, wald);
+  const double se_m = m.sd / std::sqrt(5.0), se_f = f.standardError(b.mu_r);
+  const double nu = std::pow(se_m * se_m + se_f * se_f, 2) / (std::pow(se_m, 4) / 4 + std::pow(se_f, 4) / 2);
+  EXPECT_NEAR(b.dof, nu, 1e-9);
+  EXPECT_NEAR(b.coverage, metering::studentTQuantile(0.975, nu), 1e-9);
+  // A 90 % level: t(0.95, nu).
+  wald.level = 0.90;
+  EXPECT_NEAR(metering::invertFit(f, 0.0, 0.1, m, wald).coverage, metering::studentTQuantile(0.95, nu), 1e-9);
+  // An unresolved slope (k^2 s^2 / Sxx > b1^2): the Fieller set does not close on the far side.
+  const auto flat = metering::fitPolynomial(x, {25.0, 27.0, 25.5, 27.7}, 1);
+  const auto open = metering::invertFit(flat, 0.0, 0.1, exact);
+  EXPECT_FALSE(open.high_bounded);
+}
+
+TEST(Calibration, NoFrictionAboveZeroIsDecidedByTheIntervalAtZero) {
+  // Rising line, fit(0) = 25 +- se_f(0); measured 24.0 +- 0.5 (n = 1: known sd).
+  const std::vector<double> x{0.0, 0.0, 0.1, 0.1};
+  const std::vector<double> y{24.6, 25.4, 28.6, 29.4};
+  const auto f = metering::fitPolynomial(x, y, 1);
+  ASSERT_NEAR(f.eval(0.0), 25.0, 1e-12);
+  const double se0 = f.standardError(0.0);
+  // Inside the interval at zero: clipped to mu_r = 0, not "too steep".
+  auto m = metering::parseMeasuredAngle("24.0+-0.5");
+  const double k0 = metering::studentTQuantile(0.975, metering::welchSatterthwaite(0.5, m.dof(), se0, 2.0));
+  ASSERT_LT(25.0 - k0 * std::sqrt(0.25 + se0 * se0), 24.0);  // the data's premise
+  const auto inv = metering::invertFit(f, 0.0, 0.1, m);
+  EXPECT_TRUE(inv.at_zero);
+  EXPECT_EQ(inv.mu_r, 0.0);
+  EXPECT_EQ(inv.low, 0.0);
+  EXPECT_GT(inv.high, 0.0);
+  // The same point estimate gap with a tight measurement and a tight fit: resolved, refused.
+  const auto tight = metering::fitPolynomial(x, {24.98, 25.02, 28.98, 29.02}, 1);
+  m = metering::parseMeasuredAngle("24.0+-0.05");
+  ASSERT_GT(25.0 - 4.31 * std::sqrt(0.0025 + std::pow(tight.standardError(0.0), 2)), 24.0);
+  try {
+    metering::invertFit(tight, 0.0, 0.1, m);
+    ADD_FAILURE() << "a resolved gap at mu_r = 0 was inverted";
+  } catch (const dem::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no rolling friction >= 0"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Calibration, QuadraticFitAndInversionAreExactOnAParabola) {
@@ -451,6 +537,34 @@ TEST(Calibration, FitsRunRecordsMadeElsewhere) {
   metering::CalibrationConfig c;
   c.base.shape = "horse-tooth";
   c.measured = metering::parseMeasuredAngle("25.3+-0.62/5");
+  // These hand-made records carry no code_version and no scenario_digest (as
+  // records made before those keys): left out by default, refused when
+  // named, fitted as the default scenario only when asked for.
+  try {
+    metering::loadCalibrationRuns(c, {d});
+    ADD_FAILURE() << "unidentified records were fitted by default";
+  } catch (const dem::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("code_version"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(metering::loadCalibrationRuns(c, {d / "r1.json"}), dem::InputError);
+  {
+    // One identified record beside them: only it is read.
+    auto j = runRecord("horse-tooth", 50, 26.0);
+    j["mu_r"] = 0.003;
+    j["code_version"] = "test";
+    j["scenario_digest"] = metering::reposeScenarioDigest(metering::calibrationRunConfig(c, 0.003, 50));
+    put(d / "identified.json", j);
+    metering::CalibrationConfig two = c;
+    two.mu_r.clear();
+    try {
+      metering::loadCalibrationRuns(two, {d});  // one value: too few for a line, but it was the only one read
+      ADD_FAILURE();
+    } catch (const dem::InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("hold 1 mu_r value"), std::string::npos) << e.what();
+    }
+    std::filesystem::remove(d / "identified.json");
+  }
+  c.include_unidentified = true;
   auto runs = metering::loadCalibrationRuns(c, {d});
   ASSERT_EQ(runs.size(), pts.size());
   EXPECT_EQ(metering::sweepValues(runs), (std::vector<double>{0.001, 0.002, 0.0042}));
@@ -617,6 +731,7 @@ TEST(Calibration, FitsPairRunRecordsOnlyForTheirMixAndFixedValues) {
   put(d / "a.json", rec(1, 0.002, 24.0));
   put(d / "b.json", rec(2, 0.006, 26.0));
   metering::CalibrationConfig c;
+  c.include_unidentified = true;  // hand-made records without code_version / scenario_digest
   c.pair = std::make_pair(std::string("horse-tooth"), std::string("prism"));
   c.measured = metering::parseMeasuredAngle("25+-0.5");
   const auto runs = metering::loadCalibrationRuns(c, {d});
@@ -704,8 +819,13 @@ TEST(CalibrationSlow, RecoversAKnownRollingFrictionFromSyntheticMeasurements) {
               inv.high);
   EXPECT_LE(inv.low, truth);
   EXPECT_GE(inv.high, truth);
-  EXPECT_LE(inv.high - inv.mu_r, 0.30 * inv.mu_r);
-  EXPECT_LE(inv.mu_r - inv.low, 0.30 * inv.mu_r);
+  // The default 95 % Fieller interval with the t quantile (fit 4 dof, the
+  // measurement 2 dof) is asymmetric and wider than the K = 2 interval this
+  // test once used (+-21 %; -27 % / +36 % measured): each side within 40 %.
+  EXPECT_LE(inv.high - inv.mu_r, 0.40 * inv.mu_r);
+  EXPECT_LE(inv.mu_r - inv.low, 0.40 * inv.mu_r);
+  EXPECT_TRUE(inv.coverage_from_t);
+  EXPECT_GT(inv.coverage, 2.0);  // few dof: the t quantile exceeds the normal rule's 2
   const auto j = nlohmann::json::parse(metering::calibrationJson(c, res));
   for (const char* k : {"mu_r", "mu_r_low", "mu_r_high", "fit", "rise", "sweep"}) EXPECT_TRUE(j.contains(k)) << k;
   EXPECT_EQ(j["sweep"].size(), 3u);

@@ -65,3 +65,33 @@ TEST(Statistics, FourPairsThatPassTwoStandardErrorsAreNotResolvedOnThreeDegreesO
   const MeanTest one = meanAgainstZero({1.0});
   EXPECT_FALSE(one.sd || one.p || one.resolved);
 }
+
+TEST(Statistics, TQuantileMatchesClosedFormsTablesAndTheNormal) {
+  const double inf = std::numeric_limits<double>::infinity();
+  for (double p : {0.6, 0.75, 0.9, 0.95, 0.975, 0.995}) {
+    // 1 dof (Cauchy): t = tan(pi (p - 1/2)); 2 dof: t = (2p - 1) / sqrt(2 p (1 - p)).
+    EXPECT_NEAR(studentTQuantile(p, 1.0), std::tan(std::numbers::pi * (p - 0.5)), 1e-9 * (1 + std::tan(std::numbers::pi * (p - 0.5)))) << p;
+    EXPECT_NEAR(studentTQuantile(p, 2.0), (2 * p - 1) / std::sqrt(2 * p * (1 - p)), 1e-9) << p;
+    EXPECT_DOUBLE_EQ(studentTQuantile(1.0 - p, 3.0), -studentTQuantile(p, 3.0));  // symmetric
+  }
+  // Printed two-sided 95 % points (e.g. NIST/SEMATECH e-Handbook, table 1.3.6.7.2).
+  EXPECT_NEAR(studentTQuantile(0.975, 2.0), 4.303, 5e-4);
+  EXPECT_NEAR(studentTQuantile(0.975, 4.0), 2.776, 5e-4);
+  EXPECT_NEAR(studentTQuantile(0.975, 10.0), 2.228, 5e-4);
+  EXPECT_NEAR(studentTQuantile(0.975, 18.0), 2.101, 5e-4);
+  EXPECT_NEAR(studentTQuantile(0.975, inf), 1.959963984540054, 1e-9);  // normal
+  EXPECT_NEAR(studentTQuantile(0.975, 1e7), 1.959963984540054, 1e-5);  // the limit is continuous
+  EXPECT_EQ(studentTQuantile(0.5, 5.0), 0.0);
+  EXPECT_THROW(studentTQuantile(1.0, 5.0), std::invalid_argument);
+  EXPECT_THROW(studentTQuantile(0.9, 0.0), std::invalid_argument);
+}
+
+TEST(Statistics, WelchSatterthwaiteDegreesOfFreedom) {
+  const double inf = std::numeric_limits<double>::infinity();
+  // u1 = 0.3 on 4 dof, u2 = 0.4 on 2 dof: (0.09 + 0.16)^2 / (0.0081 / 4 + 0.0256 / 2).
+  EXPECT_NEAR(welchSatterthwaite(0.3, 4, 0.4, 2), 0.0625 / (0.0081 / 4 + 0.0256 / 2), 1e-12);
+  EXPECT_NEAR(welchSatterthwaite(0.0, 4, 0.4, 2), 2.0, 1e-12);   // one term: its own dof
+  EXPECT_NEAR(welchSatterthwaite(0.3, inf, 0.3, 3), 12.0, 1e-12);  // a known sd adds no dof penalty: 4 x 3
+  EXPECT_TRUE(std::isinf(welchSatterthwaite(0.3, inf, 0.0, 3)));
+  EXPECT_TRUE(std::isinf(welchSatterthwaite(0.0, 4, 0.0, 3)));
+}
