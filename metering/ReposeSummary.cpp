@@ -317,6 +317,26 @@ std::vector<RecordFile> listRecordFiles(const std::vector<fs::path>& from) {
   return unique;
 }
 
+std::string UnidentifiedRecords::message(size_t of, const std::string& flag) const {
+  if (total == 0) return {};
+  return std::to_string(total) + " of " + std::to_string(of) + " records left out: " +
+         std::to_string(no_code_version) + " without a code_version, " + std::to_string(no_scenario_digest) +
+         " without a scenario_digest (made before those keys; " + flag +
+         " pools them as runs of the default scenario with the given parameter file)";
+}
+
+UnidentifiedRecords dropUnidentified(std::vector<ReposeRecord>& records, bool keep) {
+  UnidentifiedRecords u;
+  for (const auto& r : records) {
+    if (r.identified()) continue;
+    ++u.total;
+    if (r.code_version == "not recorded") ++u.no_code_version;
+    if (!r.scenario_recorded) ++u.no_scenario_digest;
+  }
+  if (!keep) std::erase_if(records, [](const ReposeRecord& r) { return !r.identified(); });
+  return u;
+}
+
 std::vector<ReposeRecord> readReposeRecords(const std::vector<fs::path>& from, const fs::path& params) {
   std::vector<ReposeRecord> out;
   const DefaultScenario def = defaultScenario(params);
@@ -403,17 +423,33 @@ std::vector<LiftSpeedHalving> liftSpeedHalvings(const std::vector<ReposeRecord>&
         h.dof = static_cast<int>(dof);
         h.p_value = changePValue(h.change_deg, *h.change_se_deg, dof);
         if (h.p_value) h.resolved = *h.p_value < 0.05;  // piles all equal: no test
+        if (*h.change_se_deg > 0.0) {
+          const double k = studentTQuantile(0.975, dof);
+          h.change_ci_deg = std::make_pair(h.change_deg - k * *h.change_se_deg, h.change_deg + k * *h.change_se_deg);
+        }
       }
+      std::vector<double> diffs;
       for (size_t a : groups[f].members)
         for (size_t b : groups[s].members) {
           const auto &ra = records[a], &rb = records[b];
           if (ra.seed != rb.seed || !ra.angle_deg || !rb.angle_deg || !ra.settled || !rb.settled) continue;
           h.paired_change_deg += *rb.angle_deg - *ra.angle_deg;
+          diffs.push_back(*rb.angle_deg - *ra.angle_deg);
           ++h.paired;
         }
       if (h.paired > 0) {
         h.paired_change_deg /= h.paired;
         if (h.scatter_deg) h.paired_within_scatter = std::abs(h.paired_change_deg) < *h.scatter_deg;
+      }
+      if (const MeanTest m = meanAgainstZero(diffs); m.se && *m.se > 0.0) {
+        const double k = studentTQuantile(0.975, m.dof);
+        h.paired_ci_deg = std::make_pair(m.mean - k * *m.se, m.mean + k * *m.se);
+      }
+      const auto& ci = h.paired_ci_deg ? h.paired_ci_deg : h.change_ci_deg;
+      h.decided_on_pairs = h.paired_ci_deg.has_value();
+      if (ci) {
+        if (ci->first > -liftSpeedTolerance() && ci->second < liftSpeedTolerance()) h.quasi_static = true;
+        else if (ci->first > 0.0 || ci->second < 0.0) h.quasi_static = false;
       }
       out.push_back(h);
     }
@@ -587,30 +623,34 @@ std::string summaryMarkdown(const std::vector<ReposeRecord>& records, const std:
   if (!carried.empty())
     add(s, "\nSeeds left in the rising tube (carried up; not in the pile or its angle): ", carried, ".\n");
   if (!halvings.empty()) {
-    s += "\nLift speed halved (criterion: |change| < pooled sd between piles; resolved: two-sided p < 0.05, "
-         "Student's t of change / se on the pooled degrees of freedom):\n\n"
-         "| test | fast → slow | change | pooled sd (dof) | se of change | p | verdict | same-fill pairs |\n"
-         "|---|---|---|---|---|---|---|---|\n";
+    s += "\nLift speed halved (criterion: the change lies within ±" + fmt("%.3g", liftSpeedTolerance()) +
+         "° with 95 % confidence; decided on the same-fill pairs' paired-t interval where there are two or more "
+         "pairs, else on change ± t(0.975, dof) se with the pooled sd between piles; p: two-sided, Student's t of "
+         "change / se):\n\n"
+         "| test | fast → slow | change | pooled sd (dof) | se of change | 95 % interval | p | same-fill pairs | "
+         "verdict |\n"
+         "|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& h : halvings) {
       const auto& fr = records[groups[h.fast].members.front()];
       const auto& sr = records[groups[h.slow].members.front()];
-      std::string verdict = "no verdict (one pile per speed)";
-      if (h.within_scatter) {
-        verdict = *h.within_scatter ? "within the scatter" : "beyond the scatter";
-        verdict += !h.resolved   ? ", no scatter to test the change against"
-                   : *h.resolved ? ", change resolved"
-                                 : ", change not resolved";
-      }
+      const auto interval = [](const std::optional<std::pair<double, double>>& ci) {
+        return ci ? "[" + fmt("%+.2f", ci->first) + ", " + fmt("%+.2f", ci->second) + "]°" : std::string("—");
+      };
+      std::string verdict = "no verdict (no scatter to judge by)";
+      if (h.quasi_static) verdict = *h.quasi_static ? "within ±" + fmt("%.3g", liftSpeedTolerance()) + "°"
+                                                     : "the angle changes";
+      else if (h.change_ci_deg || h.paired_ci_deg) verdict = "not decided";
+      if (h.change_ci_deg || h.paired_ci_deg) verdict += h.decided_on_pairs ? " (same fills)" : " (independent piles)";
       std::string pairs = "none";
       if (h.paired) {
         pairs = std::to_string(h.paired);
         add(pairs, ": mean ", fmt("%+.2f°", h.paired_change_deg));
-        if (h.paired_within_scatter) add(pairs, *h.paired_within_scatter ? ", within" : ", beyond", " the scatter");
+        if (h.paired_ci_deg) add(pairs, " ", interval(h.paired_ci_deg));
       }
       add(s, "| ", groups[h.slow].label, " | ", fmt("%.4g", fr.lift_speed), " → ", fmt("%.4g", sr.lift_speed),
           " m/s | ", fmt("%+.2f°", h.change_deg), " | ", opt(h.scatter_deg, "%.2f°"),
           h.scatter_deg ? " (" + std::to_string(h.dof) + ")" : std::string(), " | ", opt(h.change_se_deg, "%.2f°"),
-          " | ", opt(h.p_value, "%.2g"), " | ", verdict, " | ", pairs, " |\n");
+          " | ", interval(h.change_ci_deg), " | ", opt(h.p_value, "%.2g"), " | ", pairs, " | ", verdict, " |\n");
     }
   }
   if (!comparisons.empty()) {
@@ -693,6 +733,9 @@ std::string summaryJson(const std::vector<ReposeRecord>& records, const std::vec
     }
     j["groups"].push_back(e);
   }
+  const auto ci = [](const std::optional<std::pair<double, double>>& c) {
+    return c ? nlohmann::json::array({c->first, c->second}) : nlohmann::json(nullptr);
+  };
   j["lift_speed_halvings"] = nlohmann::json::array();
   for (const auto& h : halvings)
     j["lift_speed_halvings"].push_back({{"fast_group", h.fast},
@@ -712,7 +755,16 @@ std::string summaryJson(const std::vector<ReposeRecord>& records, const std::vec
                                          h.paired ? nlohmann::json(h.paired_change_deg) : nlohmann::json(nullptr)},
                                         {"same_fill_within_scatter", h.paired_within_scatter
                                                                          ? nlohmann::json(*h.paired_within_scatter)
-                                                                         : nlohmann::json(nullptr)}});
+                                                                         : nlohmann::json(nullptr)},
+                                        {"change_ci95_deg", ci(h.change_ci_deg)},
+                                        {"same_fill_ci95_deg", ci(h.paired_ci_deg)},
+                                        {"tolerance_deg", liftSpeedTolerance()},
+                                        {"quasi_static", h.quasi_static ? nlohmann::json(*h.quasi_static)
+                                                                        : nlohmann::json(nullptr)},
+                                        {"decided_on", !(h.change_ci_deg || h.paired_ci_deg)
+                                                           ? nlohmann::json(nullptr)
+                                                           : nlohmann::json(h.decided_on_pairs ? "same_fill_pairs"
+                                                                                               : "independent_piles")}});
   j["lift_phase_comparisons"] = nlohmann::json::array();
   for (const auto& c : comparisons) {
     nlohmann::json pairs = nlohmann::json::array();

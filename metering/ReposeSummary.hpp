@@ -4,8 +4,10 @@
 // the time limit and the run's bookkeeping),
 // and each group gets the mean angle, the scatter between its piles and its
 // standard error. Groups that differ only in the lift speed by a factor of
-// two are compared against the replicate scatter: the lift-speed criterion of
-// docs/validation.md as a command (`seeddem summarize repose`). Runs that
+// two are compared: the 95 % interval of the change (same-fill pairs where
+// there are two or more, else independent piles with the pooled sd) against
+// the +-1 deg tolerance of docs/validation.md, as a command (`seeddem
+// summarize repose`). Runs that
 // differ from the defaults only in a lift-phase setting are compared with the
 // default runs of the same fills.
 #include "dem/SeedShapes.hpp"
@@ -57,6 +59,12 @@ struct ReposeRecord {
   /// have run the defaults with the parameter file given to the reader.
   std::string scenario_digest;
   bool scenario_recorded = false;
+  /// The record names the build that made it and the scenario it ran: it
+  /// can be pooled with others of the same test. Records made before those
+  /// keys are left out of summaries and fits unless asked for
+  /// (`--include-unidentified`), since they would be pooled as if they had
+  /// run the default scenario.
+  bool identified() const { return scenario_recorded && code_version != "not recorded"; }
   bool default_scenario = true;     ///< digest equals that of the defaults (label shows it otherwise)
   /// Keys of the record's `scenario` that differ from the defaults' (or that
   /// only one of them has), sorted; shown in the label. Empty when the record
@@ -91,6 +99,15 @@ ReposeRecord readReposeRecord(const std::filesystem::path& file, const std::file
 /// named twice is read once.
 std::vector<ReposeRecord> readReposeRecords(const std::vector<std::filesystem::path>& from,
                                             const std::filesystem::path& params = {});
+
+/// Records left out of a summary or a fit, and why (counts per reason).
+struct UnidentifiedRecords {
+  int no_code_version = 0, no_scenario_digest = 0, total = 0;  ///< a record may lack both
+  /// "N of M records ... left out" or "" when none; names the flag that keeps them.
+  std::string message(size_t of, const std::string& flag = "--include-unidentified") const;
+};
+/// Removes the records that are not identified() (unless `keep`), counting them.
+UnidentifiedRecords dropUnidentified(std::vector<ReposeRecord>& records, bool keep = false);
 
 /// Records of one test: the same shape (and mix), seed count, lift speed,
 /// stiffness, clump, rolling friction and scenario digest.
@@ -137,7 +154,24 @@ struct LiftSpeedHalving {
   /// halving makes to the same fills (the fill's own scatter taken out);
   /// empty without pairs or without a pooled sd.
   std::optional<bool> paired_within_scatter;
+  /// 95 % interval of the change (change -/+ t(0.975, dof) se, pooled sd)
+  /// and of the mean same-fill change (paired t on paired - 1 dof, from
+  /// two pairs on); empty without scatter.
+  std::optional<std::pair<double, double>> change_ci_deg, paired_ci_deg;
+  /// The criterion as an interval statement: the change is within
+  /// +-liftSpeedTolerance() with 95 % confidence (true), it is resolved
+  /// from zero (false), or neither (empty: not decided). Decided on the
+  /// same-fill interval where there are two or more pairs (less scatter),
+  /// else on the independent-pile interval.
+  std::optional<bool> quasi_static;
+  bool decided_on_pairs = false;
 };
+
+/// [deg] The lift-speed tolerance: halving the speed must change the mean
+/// angle by less than this, with 95 % confidence. Below the smallest
+/// difference between the shapes in the paper's Table 2 (1.34 deg, prism -
+/// spherical), so that a lift-speed effect cannot pass for a shape effect.
+constexpr double liftSpeedTolerance() { return 1.0; }
 
 std::vector<LiftSpeedHalving> liftSpeedHalvings(const std::vector<ReposeRecord>& records,
                                                 const std::vector<ReposeGroup>& groups);

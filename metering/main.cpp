@@ -154,6 +154,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> cal_from;
   cal->add_option("--from", cal_from,
                   "fit runs already made instead of running: `seeddem repose --json` records or folders of them");
+  cal->add_flag("--include-unidentified", cc.include_unidentified,
+                "with --from: also fit records without a code_version or scenario_digest (as the default scenario)");
   cal->add_option("--measured", cal_measured,
                   "measured angle [deg]: MEAN+-SD[/N], a comma list of test values, or table2:SHAPE")
       ->required();
@@ -161,7 +163,16 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   cal->add_option("--first-seed", cc.first_seed, "random seed of the first replicate")->capture_default_str();
   cal->add_option("--fit", cal_fit, "linear | quadratic")->capture_default_str();
-  cal->add_option("--coverage", cc.coverage, "coverage factor of the reported interval")->capture_default_str();
+  std::string cal_interval = "fieller";
+  cal->add_option("--interval", cal_interval,
+                  "interval: fieller (exact inverse interval) | wald (linearised at the solution)")
+      ->check(CLI::IsMember({"fieller", "wald"}))
+      ->capture_default_str();
+  cal->add_option("--level", cc.interval.level, "two-sided confidence of the interval (k = Student-t quantile)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.5, 0.9999));
+  cal->add_option("--coverage", cc.interval.coverage,
+                  "explicit coverage factor k instead of the t quantile of the effective dof");
   cal->add_option("--jobs", cc.jobs, "runs at once (0 = one per core; each run then uses one thread)")->capture_default_str();
   cal->add_option("--runs-dir", cal_runs, "keep one JSON per run here; finished runs are reused (resume)");
   cal->add_option("--checkpoint-every", cc.checkpoint_every,
@@ -207,6 +218,9 @@ int main(int argc, char** argv) {
   sum_repose->add_option("--params", sum_params,
                          "parameter file the runs without a rolling-friction table used (default the paper's)");
   sum_repose->add_option("--json", sum_json, "write the tables as JSON");
+  bool sum_include_unidentified = false;
+  sum_repose->add_flag("--include-unidentified", sum_include_unidentified,
+                       "also pool records without a code_version or scenario_digest (as the default scenario)");
   std::string sum_lift_svg;
   sum_repose->add_option("--lift-svg", sum_lift_svg,
                          "write the angle versus lift speed of every test run at two or more speeds (SVG)");
@@ -302,6 +316,7 @@ int main(int argc, char** argv) {
       if (cal_fit == "linear") cc.degree = 1;
       else if (cal_fit == "quadratic") cc.degree = 2;
       else throw dem::InputError("--fit '" + cal_fit + "': expected linear or quadratic");
+      cc.interval.method = metering::parseIntervalMethod(cal_interval);
       if (!cal_pair.empty()) {
         const auto colon = cal_pair.find(':');
         if (colon == std::string::npos) throw dem::InputError("--pair '" + cal_pair + "': expected SHAPE:SHAPE");
@@ -384,10 +399,26 @@ int main(int argc, char** argv) {
         return 3;
       }
       const auto& inv = *res.inversion;
-      std::printf("calibrated mu_r(%s%s%s) = %.4g, interval [%s%.4g, %.4g%s] (k = %.3g, angle uncertainty %.2f deg)%s\n",
+      std::string k_text;
+      {
+        char buf[96];
+        if (inv.coverage_from_t)
+          std::snprintf(buf, sizeof buf, "%s %.0f %%, k = t(%.4g dof) = %.3g", metering::toString(inv.options.method),
+                        100.0 * inv.options.level, inv.dof, inv.coverage);
+        else
+          std::snprintf(buf, sizeof buf, "%s, k = %.3g (--coverage)", metering::toString(inv.options.method),
+                        inv.coverage);
+        k_text = buf;
+      }
+      std::printf("calibrated mu_r(%s%s%s) = %.4g, interval [%s%.4g, %.4g%s] (%s, angle uncertainty %.2f deg)%s\n",
                   pa.c_str(), pa == pb ? "" : "-", pa == pb ? "" : pb.c_str(), inv.mu_r, inv.low_bounded ? "" : "<",
-                  inv.low, inv.high, inv.high_bounded ? "" : "+", inv.coverage, inv.angle_uncertainty,
+                  inv.low, inv.high, inv.high_bounded ? "" : "+", k_text.c_str(), inv.angle_uncertainty,
                   inv.extrapolated ? "; EXTRAPOLATED beyond the sweep" : "");
+      if (inv.at_zero) {
+        std::fflush(stdout);
+        spdlog::warn("calibrate: the fitted angle at mu_r = 0 is above the measured angle, but within its interval: "
+                     "the point estimate is clipped to mu_r = 0; the data do not show that the pile is too steep");
+      }
       if (!res.increasing) {
         std::fflush(stdout);
         spdlog::warn("calibrate: the mean angle does not rise with mu_r over this sweep: the scatter between runs "
@@ -417,6 +448,11 @@ int main(int argc, char** argv) {
       checkWritable(sum_lift_svg);
       std::vector<std::filesystem::path> from(sum_from.begin(), sum_from.end());
       auto records = metering::readReposeRecords(from, sum_params);
+      const size_t read = records.size();
+      const auto unidentified = metering::dropUnidentified(records, sum_include_unidentified);
+      if (!sum_include_unidentified && unidentified.total > 0)
+        std::cout << unidentified.message(read) << ".\n\n";
+      if (records.empty()) throw dem::InputError("summarize: no identified records among the files given");
       if (!sum_shape.empty()) {
         std::string want = sum_shape;
         if (want != "mix") {

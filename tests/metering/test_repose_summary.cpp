@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
@@ -519,5 +520,83 @@ TEST(ReposeSummary, ErrorsNameTheFileAndTheKey) {
   write(d / "summary.json", nlohmann::json{{"sweep", nlohmann::json::array()}});
   EXPECT_THROW(metering::readReposeRecords({d / "summary.json"}), dem::InputError);  // named: an error
   EXPECT_THROW(metering::readReposeRecords({d / "none"}), dem::InputError);
+  fs::remove_all(d);
+}
+
+TEST(ReposeSummary, UnidentifiedRecordsAreLeftOutAndCountedByReason) {
+  // Records without a code_version or scenario_digest (made before the keys)
+  // are dropped by default, with the count per reason; kept when asked.
+  const auto d = tempDir("unidentified");
+  metering::ReposeConfig defaults;
+  auto full = record("horse-tooth", 1, 0.01, 27.0);
+  full["code_version"] = "seeddem test";
+  full["scenario_digest"] = metering::reposeScenarioDigest(defaults);
+  auto no_version = record("horse-tooth", 2, 0.01, 26.0);
+  no_version["scenario_digest"] = metering::reposeScenarioDigest(defaults);
+  auto no_digest = record("horse-tooth", 3, 0.01, 28.0);
+  no_digest["code_version"] = "seeddem test";
+  const auto neither = record("horse-tooth", 4, 0.01, 25.0);
+  write(d / "a.json", full);
+  write(d / "b.json", no_version);
+  write(d / "c.json", no_digest);
+  write(d / "d.json", neither);
+  auto recs = metering::readReposeRecords({d});
+  ASSERT_EQ(recs.size(), 4u);
+  auto kept = recs;
+  const auto k = metering::dropUnidentified(kept, /*keep=*/true);
+  EXPECT_EQ(kept.size(), 4u);
+  EXPECT_EQ(k.total, 3);
+  const auto u = metering::dropUnidentified(recs);
+  ASSERT_EQ(recs.size(), 1u);
+  EXPECT_EQ(recs[0].seed, 1u);
+  EXPECT_EQ(u.total, 3);
+  EXPECT_EQ(u.no_code_version, 2);
+  EXPECT_EQ(u.no_scenario_digest, 2);
+  const std::string msg = u.message(4);
+  EXPECT_NE(msg.find("3 of 4 records left out"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("--include-unidentified"), std::string::npos) << msg;
+  EXPECT_EQ(metering::UnidentifiedRecords{}.message(4), "");
+  fs::remove_all(d);
+}
+
+TEST(ReposeSummary, LiftSpeedCriterionIsAnIntervalStatementDecidedOnSameFills) {
+  // Three fills (seeds 1-3) at both speeds. The independent-pile interval is
+  // change -/+ t(0.975, 4) se; the same-fill interval is the paired t
+  // interval, mean d -/+ t(0.975, 2) sd_d / sqrt(3), t(0.975, 2) = 4.3027.
+  const auto d = tempDir("halving_ci");
+  const double fast[3] = {25.0, 27.0, 29.0};
+  auto run = [&](const double (&diff)[3]) {
+    for (int k = 0; k < 3; ++k) {
+      char f[16], s[16];
+      std::snprintf(f, sizeof f, "f%d.json", k);
+      std::snprintf(s, sizeof s, "s%d.json", k);
+      write(d / f, record("prism", k + 1, 0.01, fast[k]));
+      write(d / s, record("prism", k + 1, 0.005, fast[k] + diff[k]));
+    }
+    const auto h = analyse(d).halvings;
+    EXPECT_EQ(h.size(), 1u);
+    return h.empty() ? metering::LiftSpeedHalving{} : h[0];
+  };
+  const double t2 = 0.95 / std::sqrt(2 * 0.975 * 0.025);  // closed form for 2 dof
+  // Differences 0.2, 0.1, 0.3: mean 0.2, sd 0.1 -> [0.2 -/+ 4.3027 * 0.0577] inside +-1: quasi-static.
+  auto h = run({0.2, 0.1, 0.3});
+  ASSERT_TRUE(h.paired_ci_deg && h.change_ci_deg && h.quasi_static);
+  EXPECT_NEAR(h.paired_ci_deg->first, 0.2 - t2 * 0.1 / std::sqrt(3.0), 1e-9);
+  EXPECT_NEAR(h.paired_ci_deg->second, 0.2 + t2 * 0.1 / std::sqrt(3.0), 1e-9);
+  EXPECT_NEAR(h.change_ci_deg->second - h.change_deg, metering::studentTQuantile(0.975, 4) * *h.change_se_deg, 1e-9);
+  EXPECT_TRUE(*h.quasi_static);
+  EXPECT_TRUE(h.decided_on_pairs);
+  // The independent piles alone could not decide it (pooled sd ~2 deg).
+  EXPECT_LT(h.change_ci_deg->first, -metering::liftSpeedTolerance());
+  // Every fill 2 deg higher: the interval excludes zero: the angle changes.
+  h = run({2.0, 2.1, 1.9});
+  ASSERT_TRUE(h.quasi_static);
+  EXPECT_FALSE(*h.quasi_static);
+  // Scattered same-fill changes: neither inside +-1 nor away from 0: not decided.
+  h = run({-1.0, 1.5, 0.2});
+  EXPECT_FALSE(h.quasi_static.has_value());
+  const auto a = analyse(d);
+  EXPECT_NE(metering::summaryMarkdown(a.recs, a.groups, a.halvings).find("not decided (same fills)"),
+            std::string::npos);
   fs::remove_all(d);
 }
