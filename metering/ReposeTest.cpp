@@ -70,7 +70,12 @@ void setRolling(dem::MaterialTable& m, const std::string& a, const std::string& 
   m.setPair(a, b, p);
 }
 
-double rmsSpeed(const dem::Simulation& sim) {
+/// The rest criterion's speed [m/s]: v_E = sqrt(2 E_kin / M), E_kin the
+/// total kinetic energy, translational *and rotational*, M the total mass.
+/// It is the rms translational speed only when nothing spins; a pile whose
+/// seeds rock in place has v_E above its rms speed. Named "kinetic-energy
+/// speed" in the logs and docs (until 2026-12-19 it was called "rms speed").
+double energySpeed(const dem::Simulation& sim) {
   double m = 0.0;
   for (size_t b = 0; b < sim.bodies().size(); ++b) m += sim.bodies().mass[b];
   return m > 0.0 ? std::sqrt(2.0 * sim.kineticEnergy() / m) : 0.0;
@@ -445,13 +450,13 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
     res.series.mean_speed.push_back(B.size() ? speed / static_cast<double>(B.size()) : 0.0);
     res.series.inside.push_back(inside);
     res.series.inserted.push_back(static_cast<int>(B.size()));
-    const double vrms = rmsSpeed(sim);
+    const double v_e = energySpeed(sim);
     // Generation stalled: seeds are due, none could be placed for
     // settle_limit and the seeds in the tube are at rest, so no room will
     // open in the insertion slab (very high rolling friction, too many seeds
     // for the column). End the run as not settled with the reason instead of
     // waiting for the time limit (a calibration leaves such a run out).
-    if (phase == Phase::Fill && vrms < cfg.rest_speed && t - last_insert > cfg.settle_limit &&
+    if (phase == Phase::Fill && v_e < cfg.rest_speed && t - last_insert > cfg.settle_limit &&
         static_cast<double>(next) < t * cfg.rate) {
       res.fill_error = fmt::format(
           "repose: only {} of {} seeds could be generated: none could be placed in the insertion slab ({:.0f}-{:.0f} "
@@ -462,7 +467,7 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
       phase = Phase::Done;
       break;
     }
-    if (phase == Phase::Settle && (vrms < cfg.rest_speed || t - res.fill_end > cfg.settle_limit)) {
+    if (phase == Phase::Settle && (v_e < cfg.rest_speed || t - res.fill_end > cfg.settle_limit)) {
       lift.velocity = Vec3(0, 0, cfg.lift_speed);
       lift.translation_start = t;
       sim.setWallMotion(tube_id, lift);
@@ -483,7 +488,7 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
         if (!note.empty() && !cfg.quiet) spdlog::warn("repose: lift step: {} (at the fill's impact speed)", note);
         res.lift_step_min = res.lift_step_max = sim.timeStep();
       }
-      if (!cfg.quiet) spdlog::info("repose: fill at rest at t = {:.3f} s (v_rms {:.2e} m/s), lifting at {} m/s", t, vrms, cfg.lift_speed);
+      if (!cfg.quiet) spdlog::info("repose: fill at rest at t = {:.3f} s (v_E {:.2e} m/s), lifting at {} m/s", t, v_e, cfg.lift_speed);
     } else if (phase == Phase::Lift &&
                liftCanEnd(tc, tube_bottom > top + cfg.clearance, cfg.carried_limit, t, held_since)) {
       // All seeds out of the tube, or the few left in it carried up with it
@@ -498,7 +503,7 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
         spdlog::warn("repose: {} seed(s) rose with the tube for {:.2f} s (carried up, stuck on it): the lift ends; "
                      "seeds still in the tube at the end are left out of the pile",
                      inside, kCarriedWindow);
-    } else if (phase == Phase::Rest && vrms < cfg.rest_speed) {
+    } else if (phase == Phase::Rest && v_e < cfg.rest_speed) {
       res.settled = true;
       res.settle_time = t;
       phase = Phase::Done;
@@ -513,8 +518,8 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
             phase == Phase::Lift
                 ? fmt::format(", tube up {:.1f} mm, pile top {:.1f} mm", 1e3 * tube_bottom, 1e3 * std::max(top, 0.0))
                 : std::string();
-        spdlog::info("repose: t = {:.3f} s, {} seeds, v_rms {:.2e} m/s, {} inside the tube{}, {:.0f} steps/s{}", t,
-                     B.size(), vrms, inside, where,
+        spdlog::info("repose: t = {:.3f} s, {} seeds, v_E {:.2e} m/s, {} inside the tube{}, {:.0f} steps/s{}", t,
+                     B.size(), v_e, inside, where,
                      static_cast<double>(sim.stepCount() - steps_at_start) /
                          std::chrono::duration<double>(now - t_start).count(),
                      timed ? fmt::format(", step {:.3g} s", sim.timeStep()) : std::string());
@@ -793,6 +798,7 @@ dem::ClumpResolution effectiveClump(const ReposeConfig& cfg) {
 std::string reposeJson(const ReposeConfig& cfg, const ReposeResult& r) {
   nlohmann::json j;
   j["code_version"] = codeVersion();
+  j["rest_criterion"] = "sqrt(2 E_kin / M) < rest_speed_m_s; E_kin translational + rotational, M total seed mass";
   j["shape"] = cfg.shape;
   j["seed"] = cfg.seed;
   j["seeds"] = r.seeds;

@@ -30,11 +30,11 @@ struct ReposeConfig {
   /// Inter-shape overrides: ("horse-tooth", "prism", 0.0092) etc.
   std::vector<std::tuple<std::string, std::string, double>> pair_mu_r;
   std::uint64_t seed = 1;
-  /// Lift speed [m/s]. Default 0.005 m/s, the speed the lift-speed study
-  /// picks (docs/validation.md): for horse-tooth clumps halving 0.01 m/s
-  /// raises the mean angle by 1.4 deg (p 0.18 against the pooled sd of the
-  /// piles, not met), halving 0.005 m/s changes it by -0.04 deg (pooled sd
-  /// 1.28 deg, p 0.97: met); for spherical seeds 0.01 m/s already meets it.
+  /// Lift speed [m/s]. Default 0.005 m/s, a practical choice, not a speed
+  /// shown to be quasi-static (docs/validation.md, "lift speed"): for
+  /// horse-tooth clumps halving 0.01 m/s changes the mean angle by +1.42 deg,
+  /// 95 % interval [-0.90, +3.73]; halving 0.005 m/s by -0.04 deg,
+  /// [-2.55, +2.48]. Neither is decided against the +-1 deg criterion.
   /// Records made at the earlier default (0.01 m/s) say so in their
   /// `lift_speed_m_s` and are grouped apart.
   double lift_speed = 0.005;
@@ -42,7 +42,10 @@ struct ReposeConfig {
   double fill_top = 0.39;          ///< [m]
   double rate = 500.0;             ///< [seeds/s] (paper: 500 seeds/s)
   double insert_speed = 1.0;       ///< [m/s] initial downward speed of generated seeds
-  /// "At rest": root-mean-square seed speed below this [m/s].
+  /// "At rest" [m/s]: the kinetic-energy speed v_E = sqrt(2 E_kin / M) below
+  /// this, E_kin translational plus rotational (so not the rms translational
+  /// speed, which the `mean_speed` series reports); written to the record as
+  /// `rest_criterion`.
   double rest_speed = 0.002;
   /// [s] longest wait for the fill to come to rest before lifting anyway; also
   /// how long generation may stall (no seed placed, the tube at rest) before
