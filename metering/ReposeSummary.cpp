@@ -50,6 +50,7 @@ const char* kShapes[3] = {"horse-tooth", "prism", "spherical"};  // order of mix
 
 /// Shapes that occur in the test.
 std::vector<std::string> presentShapes(const ReposeRecord& r) {
+  if (r.shape == kSphereShape) return {"spherical"};  // the spheres are of the spherical seeds' material
   if (r.shape != "mix") return {r.shape};
   std::vector<std::string> out;
   for (size_t k = 0; k < 3; ++k)
@@ -59,6 +60,8 @@ std::vector<std::string> presentShapes(const ReposeRecord& r) {
 
 bool sameTest(const ReposeRecord& a, const ReposeRecord& b, bool ignore_lift_speed, bool ignore_scenario = false) {
   if (a.shape != b.shape || a.seeds != b.seeds || !same(a.stiffness_scale, b.stiffness_scale)) return false;
+  if (a.sphere_diameter_m.has_value() != b.sphere_diameter_m.has_value()) return false;
+  if (a.sphere_diameter_m && !same(*a.sphere_diameter_m, *b.sphere_diameter_m)) return false;
   if (!ignore_lift_speed && !same(a.lift_speed, b.lift_speed)) return false;
   if (!same(a.clump.row_spacing, b.clump.row_spacing) || a.clump.extra_rows != b.clump.extra_rows) return false;
   if (a.mix_ratio.size() != b.mix_ratio.size()) return false;
@@ -95,6 +98,7 @@ std::string settingLabel(const ReposeRecord& r) {
 
 std::string label(const ReposeRecord& r, bool with_lift = true) {
   std::string s = r.shape;
+  if (r.sphere_diameter_m) add(s, " ", fmt("%.4g", 1e3 * *r.sphere_diameter_m), " mm");
   if (r.shape == "mix") {
     s += ' ';
     for (size_t k = 0; k < 3; ++k) add(s, k ? ":" : "", fmt("%.4g", 100.0 * r.mix_ratio[k]));
@@ -175,9 +179,16 @@ ReposeRecord readRecord(const fs::path& file, const fs::path& params, const Defa
     const double sum = std::accumulate(r.mix_ratio.begin(), r.mix_ratio.end(), 0.0);
     need("mix_ratio", sum > 0.0, "weights with a positive sum");
     for (double& w : r.mix_ratio) w /= sum;
+  } else if (shape == kSphereShape) {
+    r.shape = shape;
+    if (!j.contains("sphere_diameter_m"))
+      throw InputError(where + "key 'sphere_diameter_m' missing (a sphere record needs its diameter)");
+    need("sphere_diameter_m", j["sphere_diameter_m"].is_number() && j["sphere_diameter_m"].get<double>() > 0.0,
+         "a positive number [m]");
+    r.sphere_diameter_m = j["sphere_diameter_m"].get<double>();
   } else {
     const auto k = dem::parseSeedShape(shape);
-    need("shape", k.has_value(), "horse-tooth, prism, spherical or mix");
+    need("shape", k.has_value(), "horse-tooth, prism, spherical, mix or sphere");
     r.shape = std::string(dem::toString(*k));
   }
   r.seeds = j["seeds"].get<long>();
@@ -719,6 +730,7 @@ std::string summaryJson(const std::vector<ReposeRecord>& records, const std::vec
                      {"pile_height_mean_mm", g.measured ? nlohmann::json(g.height_mm) : nlohmann::json(nullptr)},
                      {"pile_radius_mean_mm", g.measured ? nlohmann::json(g.radius_mm) : nlohmann::json(nullptr)}};
     if (r0.shape == "mix") e["mix_fractions"] = r0.mix_ratio;
+    if (r0.sphere_diameter_m) e["sphere_diameter_m"] = *r0.sphere_diameter_m;
     for (const auto& [a, b, mu] : r0.rolling_friction) e["rolling_friction"].push_back({{"pair", {a, b}}, {"mu_r", mu}});
     for (size_t m : g.members) {
       const auto& r = records[m];

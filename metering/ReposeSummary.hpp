@@ -27,7 +27,11 @@ namespace seeddem::metering {
 /// What one repose record says about its test and its pile.
 struct ReposeRecord {
   std::string file;
-  std::string shape;               ///< canonical name, or "mix"
+  std::string shape;               ///< canonical name, "mix", or "sphere" (kSphereShape)
+  /// [m] `sphere_diameter_m` of a "sphere" record (one sphere per seed);
+  /// empty for every other shape. Part of the test: records of other
+  /// diameters, and spherical-seed records, are other tests.
+  std::optional<double> sphere_diameter_m;
   std::vector<double> mix_ratio;   ///< fractions (sum 1) for a mix, empty otherwise
   long seeds = 0;
   std::uint64_t seed = 0;
@@ -109,8 +113,9 @@ struct UnidentifiedRecords {
 /// Removes the records that are not identified() (unless `keep`), counting them.
 UnidentifiedRecords dropUnidentified(std::vector<ReposeRecord>& records, bool keep = false);
 
-/// Records of one test: the same shape (and mix), seed count, lift speed,
-/// stiffness, clump, rolling friction and scenario digest.
+/// Records of one test: the same shape (and mix; for "sphere" the
+/// diameter), seed count, lift speed, stiffness, clump, rolling friction and
+/// scenario digest.
 struct ReposeGroup {
   std::vector<size_t> members;  ///< indices into the records, by random seed
   std::string label;            ///< e.g. "horse-tooth, mu_r 0.0042, lift 0.01 m/s"

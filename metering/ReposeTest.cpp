@@ -49,7 +49,9 @@ std::vector<dem::SeedShape> shapeSequence(const ReposeConfig& cfg, dem::Rng& rng
   std::vector<dem::SeedShape> out;
   if (cfg.shape != "mix") {
     auto s = dem::parseSeedShape(cfg.shape);
-    if (!s) throw InputError("repose: unknown shape '" + cfg.shape + "' (expected " + dem::seedShapeNames() + " or mix)");
+    if (!s)
+      throw InputError("repose: unknown shape '" + cfg.shape + "' (expected " + dem::seedShapeNames() + ", mix or " +
+                       kSphereShape + ")");
     out.assign(static_cast<size_t>(cfg.seeds), *s);
     return out;
   }
@@ -104,9 +106,13 @@ dem::MaterialTable reposeMaterials(const ReposeConfig& cfg) {
   if (cfg.mu_r) {
     if (cfg.shape == "mix") {
       for (const char* s : shape_names) setRolling(mt, s, s, *cfg.mu_r);
+    } else if (cfg.shape == kSphereShape) {
+      setRolling(mt, "spherical", "spherical", *cfg.mu_r);  // the spheres are of the spherical seeds' material
     } else {
       const auto shape = dem::parseSeedShape(cfg.shape);
-      if (!shape) throw InputError("repose: unknown shape '" + cfg.shape + "' (expected " + dem::seedShapeNames() + " or mix)");
+      if (!shape)
+        throw InputError("repose: unknown shape '" + cfg.shape + "' (expected " + dem::seedShapeNames() + ", mix or " +
+                         kSphereShape + ")");
       const std::string n(dem::toString(*shape));
       setRolling(mt, n, n, *cfg.mu_r);
     }
@@ -156,6 +162,18 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   if (cfg.lift_step_factor != 1.0 && cfg.adaptive_lift_step)
     throw InputError("repose: --lift-step-factor scales the fixed lift step; it cannot be combined with --lift-step adaptive");
   if (!cfg.checkpoint.empty()) positiveFinite(cfg.checkpoint_every, "--checkpoint-every [s]");
+  const bool spheres_only = cfg.shape == kSphereShape;
+  if (cfg.sphere_diameter && !spheres_only)
+    throw InputError("repose: --diameter sets the sphere diameter of --shape sphere; --shape " + cfg.shape +
+                     " takes its seed sizes from the paper's fitted distributions (docs/seeds.md)");
+  if (spheres_only) {
+    const double d = *sphereDiameter(cfg);
+    positiveFinite(d, "--diameter [m]");
+    // The insertion region's diameter (the bore less 0.5 mm on each side).
+    if (d >= 2.0 * cfg.tube_inner_radius - 1e-3)
+      throw InputError(fmt::format("repose: --diameter {:.4g} m does not fit in the tube (inner diameter {:.4g} m)", d,
+                                   2.0 * cfg.tube_inner_radius));
+  }
   if ((cfg.stop_at || cfg.wall_limit != 0.0) && cfg.checkpoint.empty())
     throw InputError("repose: stopping early (--stop-at, --wall-limit) needs --checkpoint FILE to continue from");
   if (cfg.stop_at) positiveFinite(*cfg.stop_at, "--stop-at [s]");
@@ -166,7 +184,8 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   const dem::MaterialTable mt = reposeMaterials(cfg);
 
   dem::Rng rng(cfg.seed);
-  const std::vector<dem::SeedShape> order = shapeSequence(cfg, rng);
+  // "sphere": no seed shapes (one sphere template for every seed, nothing sampled).
+  const std::vector<dem::SeedShape> order = spheres_only ? std::vector<dem::SeedShape>{} : shapeSequence(cfg, rng);
   dem::SimulationConfig sc;
   sc.threads = cfg.threads;
   if (!(cfg.skin >= 0.0) || !std::isfinite(cfg.skin)) throw InputError("repose: --skin must be >= 0 m");
@@ -174,10 +193,19 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   dem::Simulation sim(mt, sc);
   std::vector<int> templates;
   std::vector<std::string> shape_of;
+  if (spheres_only) {
+    const double radius = 0.5 * *sphereDiameter(cfg);
+    const int t = sim.addTemplate(dem::ClumpTemplate::fromSpheres(kSphereShape, {{Vec3::Zero(), radius}}));
+    templates.assign(static_cast<size_t>(cfg.seeds), t);
+    shape_of.assign(static_cast<size_t>(cfg.seeds), kSphereShape);
+  }
   for (dem::SeedShape s : order) {
     templates.push_back(sim.addTemplate(dem::buildSeed(s, dem::sampleSizes(s, rng), std::string(dem::toString(s)), cfg.clump)));
     shape_of.emplace_back(dem::toString(s));
   }
+  // Body material per seed: its shape's ("sphere": the spherical seeds').
+  std::vector<int> materials;
+  for (const auto& s : shape_of) materials.push_back(mt.index(s == kSphereShape ? std::string("spherical") : s));
   const int plexi = mt.index("plexiglass");
   WallSpec tube;
   tube.type = WallSpec::Type::Mesh;
@@ -194,9 +222,7 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   {
     dem::Simulation probe(mt, sc);
     size_t lightest = 0;
-    auto mass = [&](size_t k) {
-      return sim.clumpTemplate(templates[k]).volume * mt.material(mt.index(shape_of[k])).density;
-    };
+    auto mass = [&](size_t k) { return sim.clumpTemplate(templates[k]).volume * mt.material(materials[k]).density; };
     for (size_t k = 0; k < templates.size(); ++k)
       if (mass(k) < mass(lightest)) lightest = k;
     // The largest sphere of any seed bounds R* from above.
@@ -207,7 +233,7 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
     for (int k = 0; k < 2; ++k) {
       dem::BodyInit b;
       b.template_id = k == 0 ? pt : big;
-      b.material = mt.index(shape_of[lightest]);
+      b.material = materials[lightest];
       b.position = Vec3(0.1 * k, 0, 0.05);
       probe.addBody(b);
     }
@@ -240,9 +266,7 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   plan.velocity = Vec3(0, 0, -cfg.insert_speed);
   plan.seed = dem::Rng::mix(cfg.seed, 1);
   // Per-shape materials: insert through one plan per body material would
-  // reorder bodies; instead insert with a per-body material lookup.
-  std::vector<int> materials;
-  for (const auto& s : shape_of) materials.push_back(mt.index(s));
+  // reorder bodies; instead insert with a per-body material lookup (`materials`).
 
   ReposeResult res;
   res.rolling_friction = rollingFrictionTable(mt);
@@ -556,6 +580,11 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   }
   res.rebuilds = sim.neighborRebuilds();
   res.spheres = static_cast<int>(sim.spheres().size());
+  if (!sim.spheres().radius.empty()) {
+    const auto [lo, hi] = std::minmax_element(sim.spheres().radius.begin(), sim.spheres().radius.end());
+    res.sphere_radius_min = *lo;
+    res.sphere_radius_max = *hi;
+  }
   if (!res.settled && res.fill_error.empty() && !cfg.quiet)
     spdlog::warn("repose: not at rest within the time limit of {} s (reported as not settled)", cfg.time_limit);
 
@@ -605,6 +634,7 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
       w->setAttribute("shape", cfg.shape);
       w->setAttribute("seed", static_cast<long long>(cfg.seed));
       w->setAttribute("lift_speed_m_s", cfg.lift_speed);
+      if (spheres_only) w->setAttribute("sphere_diameter_m", *sphereDiameter(cfg));
       w->setAttribute("time_step_s", dt);  // of the fill (and of the whole run with the fill's step in the lift)
       if (cfg.adaptive_lift_step) {
         w->setAttribute("lift_time_step", "adaptive");
@@ -781,11 +811,18 @@ std::string reposeRunKey(const ReposeConfig& c) {
   k["params"] = fileDigest(c.params.empty() ? src / "metering/params/paper.toml" : c.params);
   k["cylinder"] = fileDigest(c.cylinder.empty() ? src / "meshes/repose/cylinder.stl" : c.cylinder);
   k["tube_inner_radius"] = c.tube_inner_radius;
+  // Only for the sphere shape, so that every other run's key stays as it was.
+  if (const auto d = sphereDiameter(c)) k["sphere_diameter"] = *d;
   return k.dump();
 }
 
 std::string reposeScenarioDigest(const ReposeConfig& cfg) {
   return textDigest(reposeScenario(cfg));
+}
+
+std::optional<double> sphereDiameter(const ReposeConfig& cfg) {
+  if (cfg.shape != kSphereShape) return std::nullopt;
+  return cfg.sphere_diameter.value_or(kDefaultSphereDiameter);
 }
 
 dem::ClumpResolution effectiveClump(const ReposeConfig& cfg) {
@@ -800,6 +837,7 @@ std::string reposeJson(const ReposeConfig& cfg, const ReposeResult& r) {
   j["code_version"] = codeVersion();
   j["rest_criterion"] = "sqrt(2 E_kin / M) < rest_speed_m_s; E_kin translational + rotational, M total seed mass";
   j["shape"] = cfg.shape;
+  if (const auto d = sphereDiameter(cfg)) j["sphere_diameter_m"] = *d;  // one sphere per seed, this diameter
   j["seed"] = cfg.seed;
   j["seeds"] = r.seeds;
   j["spheres"] = r.spheres;
@@ -851,7 +889,7 @@ std::string reposeJson(const ReposeConfig& cfg, const ReposeResult& r) {
   }
   // Radial distribution per shape (does the spherical fraction rise towards the edge?).
   nlohmann::json radial;
-  for (const char* s : {"horse-tooth", "prism", "spherical"}) {
+  for (const char* s : {"horse-tooth", "prism", "spherical", kSphereShape}) {
     std::vector<double> d;
     for (size_t b = 0; b < r.radial_distance.size(); ++b)
       if (r.shapes[b] == s && std::isfinite(r.radial_distance[b])) d.push_back(r.radial_distance[b] * 1e3);
@@ -900,12 +938,13 @@ RadialProfile radialProfile(const ReposeResult& r, double bin) {
     if (std::isfinite(d)) rmax = std::max(rmax, d);
   const auto rings = static_cast<size_t>(std::floor(rmax / bin)) + 1;
   for (size_t k = 0; k <= rings; ++k) p.edges.push_back(bin * static_cast<double>(k));
-  for (const char* s : {"horse-tooth", "prism", "spherical"})
+  for (const char* s : {"horse-tooth", "prism", "spherical", kSphereShape})
     if (std::find(r.shapes.begin(), r.shapes.end(), s) != r.shapes.end()) p.shapes.emplace_back(s);
   p.counts.assign(p.shapes.size(), std::vector<int>(rings, 0));
   for (size_t b = 0; b < r.radial_distance.size() && b < r.shapes.size(); ++b) {
     if (!std::isfinite(r.radial_distance[b]) || r.radial_distance[b] < 0.0) continue;
     const auto s = static_cast<size_t>(std::find(p.shapes.begin(), p.shapes.end(), r.shapes[b]) - p.shapes.begin());
+    if (s == p.shapes.size()) continue;  // a name that is no shape of the test
     const auto k = std::min(rings - 1, static_cast<size_t>(r.radial_distance[b] / bin));
     ++p.counts[s][k];
   }
@@ -921,7 +960,8 @@ std::vector<std::string> writeReposeFigures(const std::filesystem::path& dir, co
   char what_c[160];
   std::snprintf(what_c, sizeof what_c, "%s, %d seeds, lift %.3g m/s, seed %llu", cfg.shape.c_str(), r.seeds,
                 cfg.lift_speed, static_cast<unsigned long long>(cfg.seed));
-  const std::string what = what_c;
+  std::string what = what_c;
+  if (const auto d = sphereDiameter(cfg)) what += fmt::format(", diameter {:.4g} mm", 1e3 * *d);
   auto marks = [&](SvgChart& c) {
     // Lift start and the end of the run as vertical lines.
     for (double t : {r.lift_start, r.settled ? r.settle_time : -1.0}) {

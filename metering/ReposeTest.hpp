@@ -17,9 +17,22 @@
 
 namespace seeddem::metering {
 
+/// The repose test's monodisperse shape ("--shape sphere"): one sphere per
+/// seed of ReposeConfig::sphere_diameter, made of the spherical seeds'
+/// material ("spherical" in the parameter file), for comparison with other
+/// DEM codes.
+inline constexpr const char* kSphereShape = "sphere";
+/// [m] Default diameter of the "sphere" shape: D1 of the spherical seed in
+/// the paper's Table 1 (8.8 mm).
+inline constexpr double kDefaultSphereDiameter = 8.8e-3;
+
 struct ReposeConfig {
-  /// horse-tooth | prism | spherical | mix (mix uses `mix_ratio` over the three).
+  /// horse-tooth | prism | spherical | mix (mix uses `mix_ratio` over the
+  /// three) | sphere (kSphereShape: one sphere per seed, no size sampling).
   std::string shape = "horse-tooth";
+  /// [m] Sphere diameter of the "sphere" shape ("--diameter"); empty =
+  /// kDefaultSphereDiameter. Refused with any other shape.
+  std::optional<double> sphere_diameter;
   std::vector<double> mix_ratio{43.0, 12.0, 10.0};
   int seeds = 1000;
   std::filesystem::path params;    ///< materials + pairs; empty = metering/params/paper.toml
@@ -117,6 +130,10 @@ struct ReposeConfig {
 /// only in an ignored setting compare equal.
 dem::ClumpResolution effectiveClump(const ReposeConfig& cfg);
 
+/// The sphere diameter [m] of a "sphere" run (cfg.sphere_diameter or
+/// kDefaultSphereDiameter); empty for every other shape.
+std::optional<double> sphereDiameter(const ReposeConfig& cfg);
+
 struct ReposeSeries {
   std::vector<double> time, kinetic, potential, mean_speed;  ///< s, J, J, m/s
   std::vector<int> inside, inserted;                         ///< seeds inside the tube, generated so far
@@ -146,6 +163,9 @@ struct ReposeResult {
   double wall_time = 0.0;     ///< [s]
   int seeds = 0;
   int spheres = 0;
+  /// Smallest and largest sphere radius [m] of the final state (a "sphere"
+  /// run: both half its diameter).
+  double sphere_radius_min = 0.0, sphere_radius_max = 0.0;
   std::vector<std::string> shapes;  ///< per seed
   /// [m] per seed, from the axis at the end; NaN for a seed left in the lifted
   /// tube (carried up, not part of the pile: left out of the radial
@@ -226,7 +246,9 @@ std::string fileDigest(const std::filesystem::path& file);
 /// Everything that decides a run's result, as canonical JSON text (keys
 /// sorted; the parameter file and tube mesh by content): a calibration reuses
 /// a run, and a checkpoint resumes one, only if this matches exactly. Not the
-/// thread count (results do not depend on it) nor output options.
+/// thread count (results do not depend on it) nor output options. The
+/// sphere diameter ("sphere_diameter") is in it only for the "sphere" shape,
+/// so that the keys of the other shapes are those of runs made before it.
 std::string reposeRunKey(const ReposeConfig& cfg);
 
 /// The settings that shape a pile but that a run record's other keys do not
@@ -246,7 +268,9 @@ std::string reposeScenario(const ReposeConfig& cfg);
 std::string reposeScenarioDigest(const ReposeConfig& cfg);
 
 /// Machine-readable summary (issue 4 keys: angle_deg, angle_sd_deg, angles_deg,
-/// pile_height_mm, pile_radius_mm, settled, settle_time_s, seeds, steps, wall_time_s, ...).
+/// pile_height_mm, pile_radius_mm, settled, settle_time_s, seeds, steps, wall_time_s, ...;
+/// the fill in `scenario`: fill_m, rate_per_s, insert_speed_m_s; a "sphere"
+/// run adds sphere_diameter_m).
 std::string reposeJson(const ReposeConfig& cfg, const ReposeResult& r);
 
 }  // namespace seeddem::metering

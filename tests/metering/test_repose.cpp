@@ -2,6 +2,7 @@
 // docs/validation.md): the whole procedure runs, is a deterministic
 // function of (config, seed) for any thread count, and ends with the tube
 // empty and the pile at rest.
+#include "metering/Calibration.hpp"
 #include "metering/ReposeSummary.hpp"
 #include "metering/ReposeTest.hpp"
 #include "metering/Version.hpp"
@@ -37,6 +38,17 @@ metering::ReposeConfig smallConfig(int threads) {
   c.threads = threads;
   c.quiet = true;
   c.seed = 7;
+  return c;
+}
+
+/// The small run with one sphere per seed ("--shape sphere").
+metering::ReposeConfig sphereConfig(int threads) {
+  metering::ReposeConfig c = smallConfig(threads);
+  c.shape = metering::kSphereShape;
+  c.sphere_diameter = 9.5e-3;  // not the default: the option is what sizes them
+  c.stiffness_scale = 0.01;    // softer still and a lower fill: fewer steps (a smoke test)
+  c.fill_bottom = 0.05;
+  c.fill_top = 0.10;
   return c;
 }
 
@@ -411,4 +423,152 @@ TEST(Repose, ScenarioDigestChangesWithWhatShapesThePileOnly) {
   EXPECT_EQ(j["scenario_digest"].get<std::string>(), d0);
   EXPECT_EQ(j["scenario"]["rate_per_s"].get<double>(), base.rate);
   EXPECT_EQ(j["time_limit_s"].get<double>(), base.time_limit);
+}
+
+// The monodisperse sphere test (--shape sphere): one sphere per seed of
+// exactly the given diameter, of the spherical seeds' material, run as
+// deterministically as the seed shapes; its run key and record say the
+// diameter, and only for this shape.
+TEST(Repose, SphereShapeRunsOneSphereOfTheDiameterPerSeed) {
+  const auto a = metering::runRepose(sphereConfig(1));
+  const auto b = metering::runRepose(sphereConfig(2));
+  std::printf("[sphere] steps %ld, step %.3g s, at rest at %.3f s, wall %.2f s (1 thread), %.2f s (2 threads)%s\n",
+              a.steps, a.time_step, a.settle_time, a.wall_time, b.wall_time,
+              a.angle_error.empty() ? "" : "; no angle (40 spheres spread into a layer)");
+  EXPECT_TRUE(a.settled);
+  EXPECT_EQ(a.series.inserted.back(), 40);
+  EXPECT_EQ(a.series.inside.back(), 0);
+  EXPECT_EQ(a.carried, 0);
+  EXPECT_GT(a.settle_time, a.lift_start);
+  // One sphere per body, every one of radius d / 2 exactly.
+  EXPECT_EQ(a.seeds, 40);
+  EXPECT_EQ(a.spheres, 40);
+  EXPECT_EQ(a.sphere_radius_min, 0.5 * 9.5e-3);
+  EXPECT_EQ(a.sphere_radius_max, 0.5 * 9.5e-3);
+  EXPECT_EQ(a.shapes, std::vector<std::string>(40, metering::kSphereShape));
+  // Deterministic for any thread count, bitwise.
+  EXPECT_EQ(a.steps, b.steps);
+  EXPECT_EQ(a.settle_time, b.settle_time);
+  EXPECT_EQ(a.angle_error, b.angle_error);
+  EXPECT_EQ(a.angle.angle_deg, b.angle.angle_deg);
+  EXPECT_EQ(a.series.kinetic, b.series.kinetic);
+  EXPECT_TRUE(bitwiseEqual(a.radial_distance, b.radial_distance));
+  // The spherical seeds' material: the paper's spherical seed-seed mu_r.
+  bool found = false;
+  for (const auto& [x, y, mu] : a.rolling_friction)
+    if (x == "spherical" && y == "spherical") {
+      found = true;
+      EXPECT_EQ(mu, 0.047);
+    }
+  EXPECT_TRUE(found);
+
+  // The record: shape, diameter, the fill (slab, rate, insertion speed).
+  const auto cfg = sphereConfig(1);
+  const auto j = nlohmann::json::parse(metering::reposeJson(cfg, a));
+  EXPECT_EQ(j["shape"], "sphere");
+  EXPECT_EQ(j["sphere_diameter_m"].get<double>(), 9.5e-3);
+  EXPECT_EQ(j["scenario"]["fill_m"], nlohmann::json({0.05, 0.10}));
+  EXPECT_EQ(j["scenario"]["rate_per_s"].get<double>(), cfg.rate);
+  EXPECT_EQ(j["scenario"]["insert_speed_m_s"].get<double>(), cfg.insert_speed);
+  EXPECT_EQ(j["radial_distance"]["sphere"]["count"], 40);
+  EXPECT_FALSE(nlohmann::json::parse(metering::reposeJson(smallConfig(1), metering::ReposeResult{}))
+                   .contains("sphere_diameter_m"));
+
+  // Run key: the diameter is in it for "sphere" only; the seed shapes' keys
+  // have no such entry (so they are the keys of runs made before it).
+  const auto key = nlohmann::json::parse(metering::reposeRunKey(cfg));
+  EXPECT_EQ(key["sphere_diameter"].get<double>(), 9.5e-3);
+  for (const char* shape : {"horse-tooth", "prism", "spherical", "mix"}) {
+    auto c = smallConfig(1);
+    c.shape = shape;
+    EXPECT_FALSE(nlohmann::json::parse(metering::reposeRunKey(c)).contains("sphere_diameter")) << shape;
+  }
+  // The spherical seeds with the same settings: another key, which differs
+  // in the shape and the diameter only.
+  auto seeds_cfg = cfg;
+  seeds_cfg.shape = "spherical";
+  seeds_cfg.sphere_diameter.reset();
+  EXPECT_NE(metering::reposeRunKey(cfg), metering::reposeRunKey(seeds_cfg));
+  auto as_seeds = key;
+  as_seeds.erase("sphere_diameter");
+  as_seeds["shape"] = "spherical";
+  EXPECT_EQ(as_seeds, nlohmann::json::parse(metering::reposeRunKey(seeds_cfg)));
+  auto other = cfg;
+  other.sphere_diameter = 8.0e-3;
+  EXPECT_NE(metering::reposeRunKey(other), metering::reposeRunKey(cfg));
+  auto by_default = cfg;
+  by_default.sphere_diameter.reset();  // --shape sphere without --diameter: 8.8 mm
+  EXPECT_EQ(metering::sphereDiameter(by_default), 8.8e-3);
+  other.sphere_diameter = 8.8e-3;
+  EXPECT_EQ(metering::reposeRunKey(by_default), metering::reposeRunKey(other));
+  EXPECT_FALSE(metering::sphereDiameter(smallConfig(1)).has_value());
+  other.sphere_diameter = 8.0e-3;
+  // The scenario (fill, tube, materials, ...) is that of the seed shapes: the
+  // shape and the diameter are keys of their own.
+  EXPECT_EQ(metering::reposeScenarioDigest(cfg), metering::reposeScenarioDigest(seeds_cfg));
+
+  // --diameter with another shape, or a diameter that is not positive or does
+  // not fit the tube: refused before any step, naming the option.
+  for (const char* shape : {"spherical", "horse-tooth", "mix"}) {
+    auto c = smallConfig(1);
+    c.shape = shape;
+    c.sphere_diameter = 8.8e-3;
+    try {
+      metering::runRepose(c);
+      ADD_FAILURE() << shape << ": expected an error";
+    } catch (const dem::InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("--diameter"), std::string::npos) << e.what();
+    }
+  }
+  for (double d : {0.0, -1e-3, 0.06}) {
+    auto c = cfg;
+    c.sphere_diameter = d;
+    EXPECT_THROW(metering::runRepose(c), dem::InputError) << d;
+  }
+
+  // Summaries: sphere records group by diameter and never with the
+  // spherical seeds' records.
+  const auto dir = std::filesystem::temp_directory_path() / ("seeddem_sphere_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "sphere_a.json") << j.dump();
+  std::ofstream(dir / "sphere_b.json") << metering::reposeJson(sphereConfig(2), b);
+  std::ofstream(dir / "sphere_8mm.json") << metering::reposeJson(other, a);
+  metering::ReposeResult none;  // a spherical-seed run of the same settings (no pile: only its test matters here)
+  none.seeds = 40;
+  std::ofstream(dir / "spherical.json") << metering::reposeJson(seeds_cfg, none);
+  const auto records = metering::readReposeRecords({dir});
+  ASSERT_EQ(records.size(), 4u);
+  const auto groups = metering::groupReposeRecords(records);
+  ASSERT_EQ(groups.size(), 3u);
+  std::vector<std::string> labels;
+  for (const auto& g : groups) labels.push_back(g.label);
+  std::sort(labels.begin(), labels.end());
+  EXPECT_EQ(labels[0].rfind("sphere 8 mm, mu_r 0.047,", 0), 0u) << labels[0];
+  EXPECT_EQ(labels[1].rfind("sphere 9.5 mm, mu_r 0.047,", 0), 0u) << labels[1];
+  EXPECT_EQ(labels[2].rfind("spherical, mu_r 0.047,", 0), 0u) << labels[2];
+  for (const auto& g : groups) {
+    if (g.label.rfind("sphere 9.5 mm", 0) == 0) {
+      EXPECT_EQ(g.members.size(), 2u);
+    }
+  }
+  // A record without its diameter is not a sphere record.
+  auto broken = j;
+  broken.erase("sphere_diameter_m");
+  std::ofstream(dir / "broken.json") << broken.dump();
+  EXPECT_THROW(metering::readReposeRecord(dir / "broken.json"), dem::InputError);
+
+  // Calibration: refused for the sphere shape (its mu_r would be written
+  // into the spherical seeds' pair), and a spherical calibration's --from
+  // leaves sphere records out.
+  metering::CalibrationConfig cc;
+  cc.base = cfg;
+  EXPECT_THROW(metering::calibratedPair(cc), dem::InputError);
+  cc.base = seeds_cfg;
+  try {
+    metering::loadCalibrationRuns(cc, {dir / "sphere_a.json"});
+    ADD_FAILURE() << "expected an error";
+  } catch (const dem::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("shape 'sphere'"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove_all(dir);
 }
