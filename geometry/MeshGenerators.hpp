@@ -74,7 +74,13 @@ struct SeedMeterParams {
 
   // Seed box (seed chamber) on the seed side, below the plate axis.
   double chamber_width = 0.090;     ///< inner width along x [m]
-  double chamber_depth = 0.080;     ///< inner depth along -y, plate face to cover [m]
+  /// Inner depth along -y, plate face to cover [m]. 200 mm so that the
+  /// paper's drop test (1000 seeds, about 0.85 L in bulk) settles as a free bed
+  /// on the floor whose surface L1 / L2 measure (docs/seedbox.md). The 80 mm
+  /// box used before 2026-12-19 holds 0.94 L below its rim: 1000 seeds would
+  /// fill most of it and reach the cover (estimated from the bulk volume of a
+  /// 100-seed run, about 85 mL).
+  double chamber_depth = 0.200;
   double chamber_floor_low = -0.085;///< z of the inner floor where it meets the plate (y = 0) [m]
   double chamber_top = 0.070;       ///< z of the open top of the side walls [m]
   /// Floor inclination [deg], rising away from the plate so that seeds slide

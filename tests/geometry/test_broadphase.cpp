@@ -112,7 +112,7 @@ TEST(Broadphase, BulletEqualsBruteForceOnGeneratedMeshes) {
   };
   const Case cases[] = {{&cylinder, {-0.03, -0.03, -0.01}, {0.03, 0.03, 0.41}},
                         {&meter.plate, {-0.105, -0.005, -0.105}, {0.105, 0.008, 0.105}},
-                        {&meter.seed_box, {-0.05, -0.09, -0.09}, {0.05, 0.0, 0.08}}};
+                        {&meter.seed_box, {-0.05, -0.21, -0.09}, {0.05, 0.0, 0.08}}};
   uint64_t seed = 100;
   for (const Case& c : cases)
     for (const Motion& m : motions()) {
