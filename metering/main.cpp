@@ -6,6 +6,8 @@
 //   seeddem calibrate repose --shape S --mu-r LIST --measured M --replicates R [--json F]
 //   seeddem summarize repose PATH... [--json F] [--lift-svg F]  tables of repose run records
 //   seeddem mesh repose|seed-meter --dir DIR    parametric device meshes
+//   seeddem seedbox [--device F --mix H:P:S --seeds N --seed K --json F --png F]   seed-box drop test
+//   seeddem compare features --measured F --runs DIR [--runs DIR2]              L1/L2 against measurement
 // Exit status: 0 success, 2 bad input (message on stderr), 1 internal error,
 // 3 calibration ran but the fit does not reach the measured angle.
 #include "dem/Random.hpp"
@@ -17,6 +19,7 @@
 #include "metering/Runner.hpp"
 #include "metering/Scenario.hpp"
 #include "metering/Version.hpp"
+#include "metering/app/Commands.hpp"
 
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
@@ -93,7 +96,10 @@ int main(int argc, char** argv) {
   double mu_r = -1.0;
   std::vector<std::string> pair_mu;
   std::string json_file, png_dir;
-  repose->add_option("--shape", rc.shape, "horse-tooth | prism | spherical | mix")->capture_default_str();
+  repose->add_option("--shape", rc.shape, "horse-tooth | prism | spherical | mix | sphere (one sphere per seed)")
+      ->capture_default_str();
+  repose->add_option("--diameter", rc.sphere_diameter,
+                     "sphere diameter [m] of --shape sphere (default 8.8e-3; material: the spherical seeds')");
   repose->add_option("--mix", rc.mix_ratio, "mix ratio horse-tooth prism spherical")->expected(3)->capture_default_str();
   repose->add_option("--seeds", rc.seeds, "number of seeds")->capture_default_str();
   repose->add_option("--mu-r", mu_r, "seed-seed rolling friction of the chosen shape (all shapes for mix)");
@@ -248,10 +254,18 @@ int main(int argc, char** argv) {
   mesh_meter->add_option("--hole-diameter", mp_hd, "suction hole diameter [mm]")->capture_default_str();
   mesh_meter->add_option("--hole-circle-radius", mp_hr, "radius of the hole circle [mm]")->capture_default_str();
   mesh_meter->add_option("--floor-angle", mp_floor, "seed box floor inclination [deg]")->capture_default_str();
+  double mp_depth = mp.chamber_depth * 1e3, mp_width = mp.chamber_width * 1e3;
+  mesh_meter->add_option("--chamber-depth", mp_depth, "seed box inner depth, plate face to cover [mm]")->capture_default_str();
+  mesh_meter->add_option("--chamber-width", mp_width, "seed box inner width [mm]")->capture_default_str();
   mesh_meter->add_option("--rpm", mp.plate_speed_rpm, "plate speed written to device.toml")->capture_default_str();
+
+  const metering::app::Subcommand seedbox_cmd = metering::app::addSeedboxCommand(app);
+  const metering::app::Subcommand compare_cmd = metering::app::addCompareCommand(app);
 
   CLI11_PARSE(app, argc, argv);
   try {
+    if (seedbox_cmd.selected()) return seedbox_cmd.run();
+    if (compare_cmd.selected()) return compare_cmd.run();
     if (*run) {
       const metering::Scenario s = metering::loadScenario(scenario_file);
       metering::RunOptions opt;
@@ -455,9 +469,10 @@ int main(int argc, char** argv) {
       if (records.empty()) throw dem::InputError("summarize: no identified records among the files given");
       if (!sum_shape.empty()) {
         std::string want = sum_shape;
-        if (want != "mix") {
+        if (want != "mix" && want != metering::kSphereShape) {
           const auto k = dem::parseSeedShape(want);
-          if (!k) throw dem::InputError("--shape '" + sum_shape + "': expected horse-tooth, prism, spherical or mix");
+          if (!k)
+            throw dem::InputError("--shape '" + sum_shape + "': expected horse-tooth, prism, spherical, mix or sphere");
           want = std::string(dem::toString(*k));
         }
         std::erase_if(records, [&](const metering::ReposeRecord& r) { return r.shape != want; });
@@ -502,6 +517,8 @@ int main(int argc, char** argv) {
         mp.hole_diameter = mp_hd * 1e-3;
         mp.hole_circle_radius = mp_hr * 1e-3;
         mp.floor_angle_deg = mp_floor;
+        mp.chamber_depth = mp_depth * 1e-3;
+        mp.chamber_width = mp_width * 1e-3;
         geometry::writeSeedMeter(mesh_dir, mp);
         std::printf("wrote %s/{plate,seed_box,cover}.stl and %s/device.toml\n", mesh_dir.c_str(), mesh_dir.c_str());
       }

@@ -1,0 +1,77 @@
+// seeddem seedbox [--device F] [--params F] [--seeds N] [--mix H:P:S] [--seed K] ...
+#include "metering/app/Commands.hpp"
+#include "metering/experiment/RunRecord.hpp"
+#include "metering/seedbox/SeedboxTest.hpp"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+
+namespace seeddem::metering::app {
+
+Subcommand addSeedboxCommand(CLI::App& parent) {
+  struct Options {
+    seedbox::SeedboxConfig cfg;
+    std::string device, params, mix = "43:12:10", json, png;
+    double plate_rpm = 0.0;
+  };
+  auto o = std::make_shared<Options>();
+  Subcommand c;
+  c.app = parent.add_subcommand("seedbox", "seed-box drop test: seeds fall into the device's seed box; L1, L2 (docs/seedbox.md)");
+  auto* s = c.app;
+  s->add_option("--device", o->device, "device description (default meshes/seed_meter/device.toml)");
+  s->add_option("--params", o->params, "materials and pairs file (default metering/params/paper.toml)");
+  s->add_option("--seeds", o->cfg.seeds, "seeds dropped")->capture_default_str();
+  s->add_option("--mix", o->mix, "horse-tooth:prism:spherical weights (paper 43:12:10) or one shape name")
+      ->capture_default_str();
+  s->add_option("--seed", o->cfg.seed, "random seed (sizes, orientations, positions)")->capture_default_str();
+  s->add_option("--rate", o->cfg.rate, "seeds generated per second in the inlet")->capture_default_str();
+  s->add_option("--insert-speed", o->cfg.insert_speed, "initial downward speed of generated seeds [m/s]")
+      ->capture_default_str();
+  auto* rpm = s->add_option("--plate-rpm", o->plate_rpm, "turn the seed plate at this speed (default: still)");
+  s->add_option("--stiffness-scale", o->cfg.stiffness_scale, "multiply the seed shear moduli")->capture_default_str();
+  s->add_option("--time-limit", o->cfg.time_limit, "simulated time limit [s]")->capture_default_str();
+  s->add_option("-t,--threads", o->cfg.threads, "OpenMP threads (0 = all cores)");
+  s->add_option("--json", o->json, "write the run record (JSON)");
+  s->add_option("--png", o->png, "write the side view with L1 and L2 (PNG)");
+  s->add_flag("-q,--quiet", o->cfg.quiet, "no progress output");
+  c.run = [o, rpm]() -> int {
+    auto& cfg = o->cfg;
+    cfg.device = o->device;
+    cfg.params = o->params;
+    cfg.mix = experiment::parseMix(o->mix);
+    if (rpm->count() > 0) cfg.plate_rpm = o->plate_rpm;
+    cfg.png = o->png;
+    // Check every input and output before the run (a bad file costs no run time).
+    seedbox::validateSeedboxConfig(cfg);
+    (void)seedbox::loadDevice(cfg.device.empty() ? std::filesystem::path(SEEDDEM_SOURCE_DIR) / "meshes/seed_meter/device.toml"
+                                                 : cfg.device);
+    for (const std::string& f : {o->json, o->png})
+      if (!f.empty()) {
+        const bool existed = std::filesystem::exists(f);
+        if (!std::ofstream(f, std::ios::app)) throw dem::InputError(f + ": cannot write this file");
+        if (!existed) std::filesystem::remove(f);
+      }
+    const auto r = seedbox::runSeedbox(cfg);
+    std::printf("seedbox: %ld seeds (%ld horse-tooth, %ld prism, %ld spherical), %s at t = %.3f s, %ld steps, %.1f s wall\n",
+                r.seeds, r.seeds_by_shape[0], r.seeds_by_shape[1], r.seeds_by_shape[2],
+                r.settled ? "at rest" : "NOT at rest", r.settled ? r.settle_time : 0.0, r.steps, r.wall_time);
+    if (r.seeds_outside > 0 || r.seeds_below_floor > 0)
+      std::printf("warning: %ld seeds outside the box, %ld below the floor\n", r.seeds_outside, r.seeds_below_floor);
+    if (r.features.ok)
+      std::printf("L1 = %.2f mm (bed height at the plate), L2 = %.2f mm (at the cover), surface %.1f deg, rms %.2f mm\n",
+                  r.features.L1_mm, r.features.L2_mm, r.features.surface_angle_deg, r.features.surface_rms_mm);
+    else
+      std::printf("no features: %s\n", r.features.error.c_str());
+    if (!o->json.empty()) {
+      experiment::writeRecord(o->json, seedbox::seedboxRecord(cfg, r), "seedbox");
+      std::printf("wrote %s\n", o->json.c_str());
+    }
+    if (!r.png.empty()) std::printf("wrote %s\n", r.png.c_str());
+    return r.settled && r.features.ok ? 0 : 3;
+  };
+  return c;
+}
+
+}  // namespace seeddem::metering::app

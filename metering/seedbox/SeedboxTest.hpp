@@ -1,0 +1,76 @@
+#pragma once
+// The seed-box drop test (the paper's verification test: "1000 seeds ...
+// dropped from above the seed box of the pneumatic corn seed feeder", mix
+// 43:12:10, three runs, Fig. 17, Table 4): seeds generated in the device's
+// [inlet] at a rate, falling into the seed box, settling; then the feature
+// sizes L1 and L2 of the settled bed (SeedboxFeatures.hpp). A run is a pure
+// function of (settings, parameter file, device files, random seed); its
+// record's run_key says which, its test_key which runs are replicates.
+#include "metering/experiment/RunRecord.hpp"
+#include "metering/experiment/SeedMix.hpp"
+#include "metering/seedbox/Device.hpp"
+#include "metering/seedbox/SeedboxFeatures.hpp"
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace seeddem::metering::seedbox {
+
+struct SeedboxConfig {
+  std::filesystem::path device;   ///< empty: meshes/seed_meter/device.toml of the source tree
+  std::filesystem::path params;   ///< empty: metering/params/paper.toml
+  long seeds = 1000;
+  experiment::MixWeights mix{43.0, 12.0, 10.0};  ///< horse-tooth : prism : spherical (paper)
+  std::uint64_t seed = 1;
+  double rate = 2000.0;           ///< [seeds/s] generated in the inlet (not given by the paper)
+  double insert_speed = 0.5;      ///< [m/s] initial downward speed
+  std::optional<double> plate_rpm;///< turn the plate (default: still, as in the paper's test)
+  double stiffness_scale = 1.0;   ///< multiply the seed shear moduli (tests; 1 = the file's)
+  /// "At rest" [m/s]: the kinetic-energy speed sqrt(2 E_kin / M) (rotation
+  /// included) below this after the last seed was generated; the repose
+  /// test's criterion and value.
+  double rest_speed = 0.002;
+  double sample_interval = 0.01;  ///< [s] simulated, between rest checks
+  double time_limit = 20.0;       ///< [s] simulated; not at rest by then: settled = false
+  /// [s] longest the inlet may stay full (no seed placed) before the run ends with an error.
+  double stall_limit = 3.0;
+  int threads = 0;
+  FeatureSettings features;
+  std::string png;                ///< side-view picture with L1 / L2 (empty: none)
+  bool quiet = false;
+};
+
+struct SeedboxResult {
+  bool settled = false;
+  double settle_time = 0.0;       ///< [s] when the rest criterion was met
+  double fill_end = 0.0;          ///< [s] when the last seed was generated
+  long steps = 0;
+  double time_step = 0.0;
+  double wall_time = 0.0;         ///< [s]
+  long seeds = 0;
+  long seeds_by_shape[3] = {0, 0, 0};
+  long seeds_outside = 0;         ///< centre outside the chamber (escaped the box) at the end
+  long seeds_below_floor = 0;     ///< centre below the floor plane at the end (through the mesh)
+  SeedboxFeatures features;
+  std::vector<double> series_time, series_energy_speed;
+  std::string png;                ///< written picture
+  std::vector<std::vector<double>> final_bodies;  ///< per body: x, y, z [m], shape index
+};
+
+/// Checks the settings and the input files (InputError naming the option or the file and key).
+void validateSeedboxConfig(const SeedboxConfig& cfg);
+
+SeedboxResult runSeedbox(const SeedboxConfig& cfg);
+
+/// The run's identity: every setting that changes the result and the input
+/// files by content (not the thread count, not the outputs).
+nlohmann::json seedboxRunKey(const SeedboxConfig& cfg);
+/// The run key without the random seed: records with equal test keys are replicates.
+nlohmann::json seedboxTestKey(const SeedboxConfig& cfg);
+
+nlohmann::json seedboxRecord(const SeedboxConfig& cfg, const SeedboxResult& r);
+
+}  // namespace seeddem::metering::seedbox
