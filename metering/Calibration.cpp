@@ -750,7 +750,7 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
 
   std::vector<CalibrationRun> runs;
   std::string skipped;  // why the first record of another test was skipped
-  int n_skipped = 0, n_unidentified = 0;
+  int n_skipped = 0, n_unidentified = 0, n_unmeasured = 0;
   std::map<std::string, int> code_versions;  // records per code_version (records before it have none)
   const dem::ClumpResolution want_clump = effectiveClump(probe);
   const std::string want_scenario = reposeScenarioDigest(probe);
@@ -894,6 +894,17 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
                                    "tube, fill, time limit, ...); give the same options or leave the file out");
       }
       CalibrationRun r = fromJson(j, *mu, seed);
+      if (cfg.remeasure_band && r.ok) {
+        std::string why;
+        const auto a = remeasureRecord(j, cfg.remeasure_band->first, cfg.remeasure_band->second, why);
+        if (!a) {
+          ++n_unmeasured;
+          throw OtherTest(where + "cannot be re-measured with --angle-band: " + why);
+        }
+        r.angle_deg = a->angle_deg;
+        r.angle_sd_deg = a->angle_sd_deg;
+        r.pile_height_mm = a->pile_height * 1e3;
+      }
       ++code_versions[j.contains("code_version") && j["code_version"].is_string()
                           ? j["code_version"].get<std::string>()
                           : std::string("not recorded")];
@@ -916,6 +927,10 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
                  "as scatter",
                  code_versions.size(), list);
   }
+  if (n_unmeasured > 0)
+    spdlog::warn("calibrate: {} record{} of this test left out: no stored silhouettes to re-measure with --angle-band "
+                 "(records made before 2026-12-19)",
+                 n_unmeasured, n_unmeasured == 1 ? "" : "s");
   if (n_unidentified > 0)
     spdlog::warn("calibrate: {} record{} of this test left out of the fit: no code_version or scenario_digest "
                  "(--include-unidentified fits them as runs of the default scenario)",

@@ -149,6 +149,10 @@ struct CalibrationConfig {
   /// (taken as the default scenario); by default they are left out (counted
   /// in a warning) and a named one is refused.
   bool include_unidentified = false;
+  /// --from with --angle-band: every record's pile re-measured with this band
+  /// (fractions of the pile height) from its stored silhouettes; records
+  /// without them are left out (counted in a warning), a named one refused.
+  std::optional<std::pair<double, double>> remeasure_band;
   int jobs = 0;                   ///< runs at once (0 = all cores); each run then uses one thread
   std::filesystem::path runs_dir; ///< per-run JSON; finished runs found there are reused (resume)
   /// With runs_dir: each run in progress keeps a checkpoint there

@@ -222,6 +222,123 @@ Silhouette renderSilhouette(std::span<const Eigen::Vector3d> centers, std::span<
   return s;
 }
 
+namespace {
+
+/// The two sides' line fits of one view from its boundary rows (the part of
+/// the measurement that re-measuring repeats). `in_band` marks the fitted columns.
+std::array<ReposeSide, 2> fitSides(const std::vector<int>& top, long first_column, double p, double H, double az,
+                                 const ReposeAngleOptions& opt, std::array<std::vector<char>, 2>& in_band) {
+  const double h_lo = opt.band_low * H, h_hi = opt.band_high * H;
+  const double column_u0 = static_cast<double>(first_column) + 0.5;
+  const int width = static_cast<int>(top.size());
+  std::array<ReposeSide, 2> sides;
+  for (int si = 0; si < 2; ++si) {
+    const int side = si == 0 ? -1 : 1;
+    std::vector<double> u, h;
+    in_band[si].assign(width, 0);
+    int outer = -1;  // outermost column of the main silhouette on this side
+    for (int c = 0; c < width; ++c) {
+      const double uk = (column_u0 + c) * p;
+      if (top[c] < 0 || side * uk <= 0) continue;
+      if (outer < 0 || side * (c - outer) > 0) outer = c;
+      const double hk = (top[c] + 1) * p;
+      if (hk >= h_lo && hk <= h_hi) {
+        u.push_back(uk);
+        h.push_back(hk);
+        in_band[si][c] = 1;
+      }
+    }
+    ReposeSide& rs = sides[si];
+    rs.azimuth_deg = az;
+    rs.side = side;
+    rs.points = static_cast<int>(u.size());
+    if (rs.points < opt.min_points) {
+      std::ostringstream m;
+      m << "repose angle: view " << az << " deg, " << (side < 0 ? "left" : "right") << " side has only "
+        << rs.points << " boundary columns between " << mm(h_lo) << " and " << mm(h_hi)
+        << " (band " << opt.band_low << "-" << opt.band_high << " of the pile height " << mm(H) << "), "
+        << opt.min_points << " are needed: the pile is too small or too flat for pixel size " << mm(p)
+        << " (or the axis is off the pile)";
+      throw InputError(m.str());
+    }
+    const LineFit f = fitLine(u, h);
+    rs.slope = f.slope;
+    rs.intercept = f.intercept;
+    rs.r2 = f.r2;
+    rs.angle_deg = std::atan(-side * f.slope) * kDeg;
+    // Toe: outer pixel edge of the outermost main-silhouette column.
+    rs.toe_distance = outer < 0 ? 0 : side * (column_u0 + outer + 0.5 * side) * p;
+    rs.line_toe_distance = f.slope != 0 ? side * (-f.intercept / f.slope) : std::numeric_limits<double>::infinity();
+  }
+  return sides;
+}
+
+/// Mean and sd of the side angles, mean toe distances.
+void sideStatistics(ReposeAngleResult& res) {
+  const double n = static_cast<double>(res.sides.size());
+  double sum = 0, toe = 0, line_toe = 0;
+  for (const ReposeSide& s : res.sides) {
+    sum += s.angle_deg;
+    toe += s.toe_distance;
+    line_toe += s.line_toe_distance;
+  }
+  res.angle_deg = sum / n;
+  double ss = 0;
+  for (const ReposeSide& s : res.sides) ss += (s.angle_deg - res.angle_deg) * (s.angle_deg - res.angle_deg);
+  res.angle_sd_deg = std::sqrt(ss / (n - 1));  // n = 2 * azimuths >= 2
+  res.base_radius = toe / n;
+  res.base_radius_line = line_toe / n;
+}
+
+/// The pile must stand min_height_diameters largest diameters high.
+void checkPileHeight(double H, double r_max, double az, const ReposeAngleOptions& opt) {
+  if (H >= opt.min_height_diameters * 2 * r_max) return;
+  std::ostringstream m;
+  m << "repose angle: the pile is only " << mm(H) << " high (view " << az << " deg), " << H / (2 * r_max)
+    << " largest-sphere diameters (" << mm(2 * r_max) << "); at least " << opt.min_height_diameters
+    << " are needed to fit a slope. The repose test probably collapsed into a single layer "
+       "(a lift that is too fast, or too little rolling friction).";
+  throw InputError(m.str());
+}
+
+void checkBand(const ReposeAngleOptions& opt) {
+  if (!(opt.band_low >= 0 && opt.band_low < opt.band_high && opt.band_high <= 1))
+    throw InputError("repose angle: need 0 <= band_low < band_high <= 1");
+  if (opt.min_points < 3) throw InputError("repose angle: min_points must be >= 3");
+  if (!std::isfinite(opt.min_height_diameters) || opt.min_height_diameters < 0)
+    throw InputError("repose angle: min_height_diameters must be >= 0");
+}
+
+}  // namespace
+
+ReposeAngleResult remeasureReposeAngle(const std::vector<ViewProfile>& profiles, double pixel, double largest_radius,
+                                       const ReposeAngleOptions& opt) {
+  checkBand(opt);
+  if (profiles.empty()) throw InputError("repose angle: no stored views to re-measure");
+  if (!(pixel > 0.0) || !(largest_radius > 0.0)) throw InputError("repose angle: stored pixel and radius must be > 0");
+  ReposeAngleResult res;
+  res.pixel = pixel;
+  res.largest_radius = largest_radius;
+  for (const ViewProfile& v : profiles) {
+    const int top_max = v.top.empty() ? -1 : *std::max_element(v.top.begin(), v.top.end());
+    if (top_max < 0) throw InputError("repose angle: a stored view has no silhouette");
+    const double H = (top_max + 1) * pixel;
+    checkPileHeight(H, largest_radius, v.azimuth_deg, opt);
+    std::array<std::vector<char>, 2> in_band;
+    for (const ReposeSide& rs : fitSides(v.top, v.first_column, pixel, H, v.azimuth_deg, opt, in_band))
+      res.sides.push_back(rs);
+    ReposeView view;
+    view.azimuth_deg = v.azimuth_deg;
+    view.width = static_cast<int>(v.top.size());
+    view.pile_height = H;
+    res.views.push_back(view);
+    res.pile_height = std::max(res.pile_height, H);
+  }
+  res.profiles = profiles;
+  sideStatistics(res);
+  return res;
+}
+
 ReposeAngleResult measureReposeAngle(std::span<const Eigen::Vector3d> centers, std::span<const double> radii,
                                      const ReposeAngleOptions& opt) {
   // --- validation ------------------------------------------------------------
@@ -310,59 +427,12 @@ ReposeAngleResult measureReposeAngle(std::span<const Eigen::Vector3d> centers, s
     view.height = s.height;
     view.pile_height = (top_max + 1) * p;
     const double H = view.pile_height;
-    if (H < opt.min_height_diameters * 2 * r_max) {
-      std::ostringstream m;
-      m << "repose angle: the pile is only " << mm(H) << " high (view " << az << " deg), "
-        << H / (2 * r_max) << " largest-sphere diameters (" << mm(2 * r_max) << "); at least "
-        << opt.min_height_diameters
-        << " are needed to fit a slope. The repose test probably collapsed into a single layer "
-           "(a lift that is too fast, or too little rolling friction).";
-      throw InputError(m.str());
-    }
+    checkPileHeight(H, r_max, az, opt);
     const double h_lo = opt.band_low * H, h_hi = opt.band_high * H;
     const double column_u0 = static_cast<double>(s.first_column) + 0.5;
-
-    std::array<ReposeSide, 2> sides;
     std::array<std::vector<char>, 2> in_band;
-    for (int si = 0; si < 2; ++si) {
-      const int side = si == 0 ? -1 : 1;
-      std::vector<double> u, h;
-      in_band[si].assign(s.width, 0);
-      int outer = -1;  // outermost column of the main silhouette on this side
-      for (int c = 0; c < s.width; ++c) {
-        const double uk = (column_u0 + c) * p;
-        if (top[c] < 0 || side * uk <= 0) continue;
-        if (outer < 0 || side * (c - outer) > 0) outer = c;
-        const double hk = (top[c] + 1) * p;
-        if (hk >= h_lo && hk <= h_hi) {
-          u.push_back(uk);
-          h.push_back(hk);
-          in_band[si][c] = 1;
-        }
-      }
-      ReposeSide& rs = sides[si];
-      rs.azimuth_deg = az;
-      rs.side = side;
-      rs.points = static_cast<int>(u.size());
-      if (rs.points < opt.min_points) {
-        std::ostringstream m;
-        m << "repose angle: view " << az << " deg, " << (side < 0 ? "left" : "right") << " side has only "
-          << rs.points << " boundary columns between " << mm(h_lo) << " and " << mm(h_hi)
-          << " (band " << opt.band_low << "-" << opt.band_high << " of the pile height " << mm(H) << "), "
-          << opt.min_points << " are needed: the pile is too small or too flat for pixel size " << mm(p)
-          << " (or the axis is off the pile)";
-        throw InputError(m.str());
-      }
-      const LineFit f = fitLine(u, h);
-      rs.slope = f.slope;
-      rs.intercept = f.intercept;
-      rs.r2 = f.r2;
-      rs.angle_deg = std::atan(-side * f.slope) * kDeg;
-      // Toe: outer pixel edge of the outermost main-silhouette column.
-      rs.toe_distance = outer < 0 ? 0 : side * (column_u0 + outer + 0.5 * side) * p;
-      rs.line_toe_distance = f.slope != 0 ? side * (-f.intercept / f.slope) : std::numeric_limits<double>::infinity();
-      res.sides.push_back(rs);
-    }
+    const std::array<ReposeSide, 2> sides = fitSides(top, s.first_column, p, H, az, opt, in_band);
+    for (const ReposeSide& rs : sides) res.sides.push_back(rs);
 
     if (!opt.png_dir.empty()) {
       Canvas cv(s.width, s.height);
@@ -402,23 +472,14 @@ ReposeAngleResult measureReposeAngle(std::span<const Eigen::Vector3d> centers, s
       res.png_files.push_back(view.png);
     }
     res.views.push_back(view);
+    res.profiles.push_back({az, s.first_column, top});
     res.pile_height = std::max(res.pile_height, H);
   }
 
   // --- statistics over all sides -------------------------------------------
-  const double n = static_cast<double>(res.sides.size());
-  double sum = 0, toe = 0, line_toe = 0;
-  for (const ReposeSide& s : res.sides) {
-    sum += s.angle_deg;
-    toe += s.toe_distance;
-    line_toe += s.line_toe_distance;
-  }
-  res.angle_deg = sum / n;
-  double ss = 0;
-  for (const ReposeSide& s : res.sides) ss += (s.angle_deg - res.angle_deg) * (s.angle_deg - res.angle_deg);
-  res.angle_sd_deg = std::sqrt(ss / (n - 1));  // n = 2 * azimuths >= 2
-  res.base_radius = toe / n;
-  res.base_radius_line = line_toe / n;
+  sideStatistics(res);
+  res.pixel = p;
+  res.largest_radius = r_max;
   return res;
 }
 

@@ -64,6 +64,16 @@ struct ReposeView {
   std::string png;          ///< written file, empty if none
 };
 
+/// What a record stores to re-measure a pile without re-running it: per view
+/// the top row of the main silhouette in each column (the boundary the band
+/// fit uses), so that any band gives exactly the angle measureReposeAngle
+/// would give on the original state with that band.
+struct ViewProfile {
+  double azimuth_deg = 0;   ///< [deg]
+  long first_column = 0;    ///< column c has its centre at u = (first_column + c + 0.5) pixel
+  std::vector<int> top;     ///< per column: the top filled row of the main component, -1 if none
+};
+
 struct ReposeAngleResult {
   std::vector<ReposeSide> sides;  ///< 2 * azimuths entries, per view: left then right
   std::vector<ReposeView> views;  ///< azimuths entries
@@ -74,6 +84,9 @@ struct ReposeAngleResult {
   double base_radius_line = 0;    ///< [m] mean over sides of line_toe_distance
   Eigen::Vector2d axis = Eigen::Vector2d::Zero();  ///< [m] axis used (given or computed)
   std::vector<std::string> png_files;  ///< written PNGs, one per view
+  std::vector<ViewProfile> profiles;   ///< per view, for re-measuring (remeasureReposeAngle)
+  double pixel = 0;                    ///< [m] of the profiles
+  double largest_radius = 0;           ///< [m] largest sphere radius (min_height_diameters refers to it)
 };
 
 /// Measures the angle of repose of the spheres (centres [m] world, radii [m];
@@ -85,6 +98,12 @@ struct ReposeAngleResult {
 /// Throws std::runtime_error if a PNG cannot be written.
 ReposeAngleResult measureReposeAngle(std::span<const Eigen::Vector3d> centers, std::span<const double> radii,
                                      const ReposeAngleOptions& opt = {});
+
+/// The angle measured again from stored profiles with other options (the
+/// band, min_points, min_height_diameters; not the azimuths or the pixel,
+/// which the profiles fix; no PNG). Same errors as measureReposeAngle.
+ReposeAngleResult remeasureReposeAngle(const std::vector<ViewProfile>& profiles, double pixel, double largest_radius,
+                                       const ReposeAngleOptions& opt);
 
 /// The binary silhouette of one view, as used by measureReposeAngle
 /// (exposed for tests and pictures). Column c has its centre at

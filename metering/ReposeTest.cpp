@@ -883,6 +883,9 @@ std::string reposeJson(const ReposeConfig& cfg, const ReposeResult& r) {
     j["pile_height_mm"] = r.angle.pile_height * 1e3;
     j["pile_radius_mm"] = r.angle.base_radius * 1e3;
     j["png_files"] = r.angle.png_files;
+    // What re-measuring with another band needs (remeasureRecord): per view
+    // the top row of the main silhouette in every column.
+    j["silhouettes"] = silhouettesJson(r.angle);
   } else {
     j["angle_deg"] = nullptr;
     j["angle_error"] = r.angle_error;
@@ -1031,6 +1034,66 @@ std::vector<std::string> writeReposeFigures(const std::filesystem::path& dir, co
     writeSvg(files.back(), c);
   }
   return files;
+}
+
+}  // namespace seeddem::metering
+
+namespace seeddem::metering {
+
+nlohmann::json silhouettesJson(const ReposeAngleResult& a) {
+  nlohmann::json views = nlohmann::json::array();
+  for (const auto& v : a.profiles)
+    views.push_back({{"azimuth_deg", v.azimuth_deg}, {"first_column", v.first_column}, {"top", v.top}});
+  return {{"pixel_m", a.pixel}, {"largest_radius_m", a.largest_radius}, {"views", views}};
+}
+
+std::pair<double, double> parseAngleBand(const std::string& text) {
+  const auto colon = text.find(':');
+  auto num = [&](const std::string& t) {
+    size_t used = 0;
+    double v = 0.0;
+    try {
+      v = std::stod(t, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (t.empty() || used != t.size() || !std::isfinite(v))
+      throw InputError("--angle-band '" + text + "': '" + t + "' is not a number (expected LOW:HIGH in % of the pile height, e.g. 20:80)");
+    return v;
+  };
+  if (colon == std::string::npos)
+    throw InputError("--angle-band '" + text + "': expected LOW:HIGH in % of the pile height, e.g. 20:80");
+  const double lo = num(text.substr(0, colon)), hi = num(text.substr(colon + 1));
+  if (!(lo >= 0.0 && lo < hi && hi <= 100.0))
+    throw InputError("--angle-band '" + text + "': need 0 <= LOW < HIGH <= 100 (% of the pile height)");
+  return {lo / 100.0, hi / 100.0};
+}
+
+std::optional<ReposeAngleResult> remeasureRecord(const nlohmann::json& j, double band_low, double band_high,
+                                                 std::string& why) {
+  if (!j.contains("silhouettes") || !j["silhouettes"].is_object()) {
+    why = j.contains("angle_error") ? "no angle was measured" : "no stored silhouettes (made before 2026-12-19)";
+    return std::nullopt;
+  }
+  const auto& s = j["silhouettes"];
+  std::vector<ViewProfile> views;
+  for (const auto& v : s.at("views"))
+    views.push_back({v.at("azimuth_deg").get<double>(), v.at("first_column").get<long>(), v.at("top").get<std::vector<int>>()});
+  ReposeAngleOptions opt;
+  // The record's own settings of everything but the band.
+  if (j.contains("scenario") && j["scenario"].contains("angle")) {
+    const auto& a = j["scenario"]["angle"];
+    opt.min_points = a.value("min_points", opt.min_points);
+    opt.min_height_diameters = a.value("min_height_diameters", opt.min_height_diameters);
+  }
+  opt.band_low = band_low;
+  opt.band_high = band_high;
+  try {
+    return remeasureReposeAngle(views, s.at("pixel_m").get<double>(), s.at("largest_radius_m").get<double>(), opt);
+  } catch (const InputError& e) {
+    why = e.what();
+    return std::nullopt;
+  }
 }
 
 }  // namespace seeddem::metering

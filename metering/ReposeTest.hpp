@@ -9,6 +9,8 @@
 #include "dem/Simulation.hpp"
 #include "metering/ReposeAngle.hpp"
 
+#include <nlohmann/json.hpp>
+
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -272,5 +274,22 @@ std::string reposeScenarioDigest(const ReposeConfig& cfg);
 /// the fill in `scenario`: fill_m, rate_per_s, insert_speed_m_s; a "sphere"
 /// run adds sphere_diameter_m).
 std::string reposeJson(const ReposeConfig& cfg, const ReposeResult& r);
+
+/// The record's `silhouettes`: pixel, largest radius and per view the top
+/// rows of the main silhouette (ReposeAngleResult::profiles).
+nlohmann::json silhouettesJson(const ReposeAngleResult& a);
+
+/// "20:80" -> (0.2, 0.8): the angle's fit band in % of the pile height.
+/// InputError naming --angle-band otherwise.
+std::pair<double, double> parseAngleBand(const std::string& text);
+
+/// The record's pile measured again with the band [band_low, band_high]
+/// (fractions of the pile height) from its stored `silhouettes`, with the
+/// record's other angle settings: exactly what measuring the original state
+/// with that band gives. Empty, with the reason in `why`, for a record
+/// without silhouettes (made before 2026-12-19 or without an angle) or a
+/// band the pile cannot be fitted in.
+std::optional<ReposeAngleResult> remeasureRecord(const nlohmann::json& record, double band_low, double band_high,
+                                                 std::string& why);
 
 }  // namespace seeddem::metering

@@ -22,6 +22,7 @@
 #include "metering/app/Commands.hpp"
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -100,6 +101,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   repose->add_option("--diameter", rc.sphere_diameter,
                      "sphere diameter [m] of --shape sphere (default 8.8e-3; material: the spherical seeds')");
+  std::string angle_band;
+  repose->add_option("--angle-band", angle_band,
+                     "fit band of the angle, LOW:HIGH in % of the pile height (default 20:80; docs/repose_angle.md)");
   repose->add_option("--mix", rc.mix_ratio, "mix ratio horse-tooth prism spherical")->expected(3)->capture_default_str();
   repose->add_option("--seeds", rc.seeds, "number of seeds")->capture_default_str();
   repose->add_option("--mu-r", mu_r, "seed-seed rolling friction of the chosen shape (all shapes for mix)");
@@ -160,6 +164,9 @@ int main(int argc, char** argv) {
   std::vector<std::string> cal_from;
   cal->add_option("--from", cal_from,
                   "fit runs already made instead of running: `seeddem repose --json` records or folders of them");
+  std::string cal_angle_band;
+  cal->add_option("--angle-band", cal_angle_band,
+                  "angle fit band LOW:HIGH in % of the pile height; with --from the records are re-measured with it");
   cal->add_flag("--include-unidentified", cc.include_unidentified,
                 "with --from: also fit records without a code_version or scenario_digest (as the default scenario)");
   cal->add_option("--measured", cal_measured,
@@ -224,6 +231,9 @@ int main(int argc, char** argv) {
   sum_repose->add_option("--params", sum_params,
                          "parameter file the runs without a rolling-friction table used (default the paper's)");
   sum_repose->add_option("--json", sum_json, "write the tables as JSON");
+  std::string sum_angle_band;
+  sum_repose->add_option("--angle-band", sum_angle_band,
+                         "re-measure every record with this fit band, LOW:HIGH in % of the pile height");
   bool sum_include_unidentified = false;
   sum_repose->add_flag("--include-unidentified", sum_include_unidentified,
                        "also pool records without a code_version or scenario_digest (as the default scenario)");
@@ -296,6 +306,7 @@ int main(int argc, char** argv) {
       if (mu_r >= 0.0) rc.mu_r = mu_r;
       rc.pair_mu_r = parsePairOverrides(pair_mu);
       rc.angle.png_dir = png_dir;
+      if (!angle_band.empty()) std::tie(rc.angle.band_low, rc.angle.band_high) = metering::parseAngleBand(angle_band);
       // Fail on unwritable outputs before the run, not after it.
       checkWritable(json_file);
       if (!svg_dir.empty()) {
@@ -331,6 +342,12 @@ int main(int argc, char** argv) {
       else if (cal_fit == "quadratic") cc.degree = 2;
       else throw dem::InputError("--fit '" + cal_fit + "': expected linear or quadratic");
       cc.interval.method = metering::parseIntervalMethod(cal_interval);
+      if (!cal_angle_band.empty()) {
+        // With --from: re-measure the records; otherwise: the runs' own band.
+        const auto band = metering::parseAngleBand(cal_angle_band);
+        if (!cal_from.empty()) cc.remeasure_band = band;
+        else std::tie(cc.base.angle.band_low, cc.base.angle.band_high) = band;
+      }
       if (!cal_pair.empty()) {
         const auto colon = cal_pair.find(':');
         if (colon == std::string::npos) throw dem::InputError("--pair '" + cal_pair + "': expected SHAPE:SHAPE");
@@ -466,6 +483,32 @@ int main(int argc, char** argv) {
       const auto unidentified = metering::dropUnidentified(records, sum_include_unidentified);
       if (!sum_include_unidentified && unidentified.total > 0)
         std::cout << unidentified.message(read) << ".\n\n";
+      if (!sum_angle_band.empty()) {
+        // Every pile measured again with this band from its stored silhouettes.
+        const auto [lo, hi] = metering::parseAngleBand(sum_angle_band);
+        size_t left_out = 0;
+        std::string first_why;
+        std::erase_if(records, [&](metering::ReposeRecord& r) {
+          if (!r.angle_deg) return false;  // no angle in the first place: counted as such below
+          std::ifstream in(r.file);
+          const auto j = nlohmann::json::parse(in, nullptr, false);
+          std::string why;
+          const auto a = j.is_discarded() ? std::nullopt : metering::remeasureRecord(j, lo, hi, why);
+          if (!a) {
+            if (first_why.empty()) first_why = r.file + ": " + why;
+            ++left_out;
+            return true;
+          }
+          r.angle_deg = a->angle_deg;
+          r.side_sd_deg = a->angle_sd_deg;
+          r.height_mm = a->pile_height * 1e3;
+          return false;
+        });
+        std::cout << "Angles re-measured with the band " << sum_angle_band << " % of the pile height from the stored "
+                  << "silhouettes; " << left_out << " record" << (left_out == 1 ? "" : "s")
+                  << " left out (first: " << (first_why.empty() ? std::string("none") : first_why) << ").\n\n";
+        if (records.empty()) throw dem::InputError("summarize: no record can be re-measured with --angle-band");
+      }
       if (records.empty()) throw dem::InputError("summarize: no identified records among the files given");
       if (!sum_shape.empty()) {
         std::string want = sum_shape;

@@ -5,6 +5,7 @@
 // PNG pictures. The numbers quoted in docs/repose_angle.md come from here:
 // each test prints its measured values on stdout as "[repose] ..." lines.
 #include "metering/ReposeAngle.hpp"
+#include "metering/ReposeTest.hpp"
 
 #include "dem/Random.hpp"
 #include "dem/Types.hpp"
@@ -437,6 +438,61 @@ TEST(ReposeAngle, ThousandSeedSizedPileIsFast) {
               r.views[0].height);
   EXPECT_NEAR(r.angle_deg, 25.0, 1.0);
   EXPECT_LT(t, 5.0);  // generous: ~0.1 s in Release; sanitizer builds are slower
+}
+
+TEST(ReposeAngle, RemeasuringStoredProfilesWithAnotherBandEqualsMeasuringTheStateWithIt) {
+  // A pile with 20 deg on one half and 30 deg on the other (so that the band
+  // matters), measured with the default band; its stored profiles then
+  // re-measured with other bands must give exactly what measuring the
+  // spheres with those bands gives, side by side, bit for bit.
+  const Pile p = makeCone(0.020, 1e-3, [](double phi) { return (std::cos(phi) > 0 ? 30.0 : 20.0) * kDeg; }, 5);
+  const auto stored = measure(p, atAxis(2));
+  ASSERT_EQ(stored.profiles.size(), 2u);
+  for (const auto& [lo, hi] : std::vector<std::pair<double, double>>{{0.0, 1.0}, {0.05, 0.95}, {0.1, 0.5}, {0.2, 0.8}}) {
+    ReposeAngleOptions o = atAxis(2);
+    o.band_low = lo;
+    o.band_high = hi;
+    const auto direct = measure(p, o);
+    const auto again = remeasureReposeAngle(stored.profiles, stored.pixel, stored.largest_radius, o);
+    EXPECT_EQ(again.angle_deg, direct.angle_deg) << lo << ":" << hi;
+    EXPECT_EQ(again.angle_sd_deg, direct.angle_sd_deg);
+    EXPECT_EQ(again.pile_height, direct.pile_height);
+    ASSERT_EQ(again.sides.size(), direct.sides.size());
+    for (size_t k = 0; k < direct.sides.size(); ++k) {
+      EXPECT_EQ(again.sides[k].angle_deg, direct.sides[k].angle_deg) << k;
+      EXPECT_EQ(again.sides[k].points, direct.sides[k].points) << k;
+    }
+    std::printf("[repose] band %.0f-%.0f %%: %.3f deg\n", 100 * lo, 100 * hi, direct.angle_deg);
+  }
+  // The band changes the angle of this pile (the comparison above can fail).
+  ReposeAngleOptions whole = atAxis(2);
+  whole.band_low = 0.0;
+  whole.band_high = 1.0;
+  EXPECT_NE(remeasureReposeAngle(stored.profiles, stored.pixel, stored.largest_radius, whole).angle_deg,
+            stored.angle_deg);
+  // A band too narrow for min_points is the same error as measuring.
+  ReposeAngleOptions thin = atAxis(2);
+  thin.band_low = 0.50;
+  thin.band_high = 0.501;
+  EXPECT_THROW(remeasureReposeAngle(stored.profiles, stored.pixel, stored.largest_radius, thin), dem::InputError);
+  EXPECT_THROW(measure(p, thin), dem::InputError);
+
+  // Through a run record: the silhouettes as `repose --json` writes them,
+  // parsed back from text, re-measured with 0-100 %: the direct value again.
+  nlohmann::json record;
+  record["angle_deg"] = stored.angle_deg;
+  record["silhouettes"] = silhouettesJson(stored);
+  const auto text = record.dump();
+  std::string why;
+  const auto from_record = remeasureRecord(nlohmann::json::parse(text), 0.0, 1.0, why);
+  ASSERT_TRUE(from_record) << why;
+  EXPECT_EQ(from_record->angle_deg, measure(p, whole).angle_deg);
+  // A record made before the key: not re-measurable, and it says why.
+  EXPECT_FALSE(remeasureRecord(nlohmann::json{{"angle_deg", 25.0}}, 0.0, 1.0, why));
+  EXPECT_NE(why.find("no stored silhouettes"), std::string::npos) << why;
+  EXPECT_EQ(parseAngleBand("20:80"), (std::pair<double, double>{0.2, 0.8}));
+  EXPECT_EQ(parseAngleBand("0:100"), (std::pair<double, double>{0.0, 1.0}));
+  for (const char* bad : {"80:20", "20", "x:80", "0:101"}) EXPECT_THROW(parseAngleBand(bad), dem::InputError) << bad;
 }
 
 }  // namespace
