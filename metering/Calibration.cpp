@@ -255,8 +255,11 @@ double bisect(const PolyFit& f, double target, double a, double b) {
 /// First x from x0 towards `limit` (on a fine grid, then bisection) where
 /// g changes sign from <= 0 to > 0; x0 itself when g(x0) is not < 0 (a
 /// degenerate interval); nullopt if g stays <= 0 up to the limit.
+/// With `reentry`, a set that comes back (g <= 0 again) before the limit is
+/// open on that side (nullopt): Fieller's set of an unresolved slope is two
+/// rays, and stopping at the first exit would claim a bound it does not have.
 template <class G>
-std::optional<double> walkOut(const G& g, double x0, double limit, int steps = 4000) {
+std::optional<double> walkOut(const G& g, double x0, double limit, bool reentry = false, int steps = 4000) {
   double xa = x0, ga = g(xa);
   if (!(ga < 0.0)) return xa;
   const double h = (limit - x0) / steps;
@@ -268,6 +271,9 @@ std::optional<double> walkOut(const G& g, double x0, double limit, int steps = 4
         const double m = 0.5 * (a + b);
         (g(m) > 0.0 ? b : a) = m;
       }
+      if (reentry)
+        for (int j = i + 1; j <= steps; ++j)
+          if (g(x0 + h * j) <= 0.0) return std::nullopt;
       return 0.5 * (a + b);
     }
     xa = xb;
@@ -379,8 +385,8 @@ Inversion invertFit(const PolyFit& fit, double lo, double hi, const MeasuredAngl
       const double d = fit.eval(x) - measured.mean, ux = u_at(x);
       return d * d - k * k * ux * ux;
     };
-    left = inv.at_zero ? std::optional<double>(0.0) : walkOut(g, inv.mu_r, far_lo);
-    right = walkOut(g, inv.mu_r, far_hi);
+    left = inv.at_zero ? std::optional<double>(0.0) : walkOut(g, inv.mu_r, far_lo, /*reentry=*/true);
+    right = walkOut(g, inv.mu_r, far_hi, /*reentry=*/true);
   } else {
     // fit(mu) = mean -/+ k u(solution): the lower angle target on the side
     // where the fit decreases.
@@ -928,8 +934,8 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
                  code_versions.size(), list);
   }
   if (n_unmeasured > 0)
-    spdlog::warn("calibrate: {} record{} of this test left out: no stored silhouettes to re-measure with --angle-band "
-                 "(records made before 2026-12-19)",
+    spdlog::warn("calibrate: {} record{} of this test left out: not re-measurable with --angle-band (no stored "
+                 "silhouettes: made before 2026-12-19; or the band does not fit the pile)",
                  n_unmeasured, n_unmeasured == 1 ? "" : "s");
   if (n_unidentified > 0)
     spdlog::warn("calibrate: {} record{} of this test left out of the fit: no code_version or scenario_digest "
@@ -1050,6 +1056,10 @@ std::string calibrationJson(const CalibrationConfig& cfg, const CalibrationResul
               {"dof", r.fit.dof},
               {"residuals_deg", r.fit.residuals}};
   j["angle_rises_with_mu_r"] = r.increasing;
+  j["remeasured_angle_band"] = cfg.remeasure_band
+                                   ? nlohmann::json::array({cfg.remeasure_band->first, cfg.remeasure_band->second})
+                                   : nlohmann::json(nullptr);
+  j["include_unidentified"] = cfg.include_unidentified;
   if (r.rise) {
     auto opt = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
     j["rise"] = {{"at_mu_r", r.rise->at},

@@ -460,7 +460,7 @@ std::vector<LiftSpeedHalving> liftSpeedHalvings(const std::vector<ReposeRecord>&
       h.decided_on_pairs = h.paired_ci_deg.has_value();
       if (ci) {
         if (ci->first > -liftSpeedTolerance() && ci->second < liftSpeedTolerance()) h.quasi_static = true;
-        else if (ci->first > 0.0 || ci->second < 0.0) h.quasi_static = false;
+        else if (ci->first >= liftSpeedTolerance() || ci->second <= -liftSpeedTolerance()) h.quasi_static = false;
       }
       out.push_back(h);
     }
@@ -649,7 +649,7 @@ std::string summaryMarkdown(const std::vector<ReposeRecord>& records, const std:
       };
       std::string verdict = "no verdict (no scatter to judge by)";
       if (h.quasi_static) verdict = *h.quasi_static ? "within ±" + fmt("%.3g", liftSpeedTolerance()) + "°"
-                                                     : "the angle changes";
+                                                     : "beyond ±" + fmt("%.3g", liftSpeedTolerance()) + "°";
       else if (h.change_ci_deg || h.paired_ci_deg) verdict = "not decided";
       if (h.change_ci_deg || h.paired_ci_deg) verdict += h.decided_on_pairs ? " (same fills)" : " (independent piles)";
       std::string pairs = "none";

@@ -164,8 +164,9 @@ struct LiftSpeedHalving {
   /// two pairs on); empty without scatter.
   std::optional<std::pair<double, double>> change_ci_deg, paired_ci_deg;
   /// The criterion as an interval statement: the change is within
-  /// +-liftSpeedTolerance() with 95 % confidence (true), it is resolved
-  /// from zero (false), or neither (empty: not decided). Decided on the
+  /// +-liftSpeedTolerance() with 95 % confidence (true), the whole interval
+  /// lies beyond it (false), or neither (empty: not decided; whether the
+  /// change is resolved from zero is `resolved`). Decided on the
   /// same-fill interval where there are two or more pairs (less scatter),
   /// else on the independent-pile interval.
   std::optional<bool> quasi_static;

@@ -1075,23 +1075,27 @@ std::optional<ReposeAngleResult> remeasureRecord(const nlohmann::json& j, double
     why = j.contains("angle_error") ? "no angle was measured" : "no stored silhouettes (made before 2026-12-19)";
     return std::nullopt;
   }
-  const auto& s = j["silhouettes"];
-  std::vector<ViewProfile> views;
-  for (const auto& v : s.at("views"))
-    views.push_back({v.at("azimuth_deg").get<double>(), v.at("first_column").get<long>(), v.at("top").get<std::vector<int>>()});
-  ReposeAngleOptions opt;
-  // The record's own settings of everything but the band.
-  if (j.contains("scenario") && j["scenario"].contains("angle")) {
-    const auto& a = j["scenario"]["angle"];
-    opt.min_points = a.value("min_points", opt.min_points);
-    opt.min_height_diameters = a.value("min_height_diameters", opt.min_height_diameters);
-  }
-  opt.band_low = band_low;
-  opt.band_high = band_high;
   try {
+    const auto& s = j["silhouettes"];
+    std::vector<ViewProfile> views;
+    for (const auto& v : s.at("views"))
+      views.push_back(
+          {v.at("azimuth_deg").get<double>(), v.at("first_column").get<long>(), v.at("top").get<std::vector<int>>()});
+    ReposeAngleOptions opt;
+    // The record's own settings of everything but the band.
+    if (j.contains("scenario") && j["scenario"].is_object() && j["scenario"].contains("angle")) {
+      const auto& a = j["scenario"]["angle"];
+      opt.min_points = a.value("min_points", opt.min_points);
+      opt.min_height_diameters = a.value("min_height_diameters", opt.min_height_diameters);
+    }
+    opt.band_low = band_low;
+    opt.band_high = band_high;
     return remeasureReposeAngle(views, s.at("pixel_m").get<double>(), s.at("largest_radius_m").get<double>(), opt);
   } catch (const InputError& e) {
     why = e.what();
+    return std::nullopt;
+  } catch (const nlohmann::json::exception& e) {
+    why = std::string("damaged 'silhouettes': ") + e.what();
     return std::nullopt;
   }
 }

@@ -60,6 +60,7 @@ double studentTTwoSidedP(double t, double dof) {
     throw std::invalid_argument("studentTTwoSidedP: degrees of freedom must be finite and > 0");
   if (std::isnan(t)) return std::numeric_limits<double>::quiet_NaN();
   if (std::isinf(t)) return 0.0;
+  if (dof > 1e7) return std::erfc(std::abs(t) / std::sqrt(2.0));  // the normal limit (see studentTQuantile)
   return regularisedBeta(0.5 * dof, 0.5, dof / (dof + t * t));
 }
 
@@ -69,8 +70,10 @@ double studentTQuantile(double prob, double dof) {
   if (prob == 0.5) return 0.0;
   // Two-sided tail of |t| that leaves `prob` below t (symmetry for prob < 0.5).
   const double tail = 2.0 * std::min(prob, 1.0 - prob);
+  // Above 1e7 dof the t and normal quantiles agree to 1e-7 relative, and
+  // the incomplete beta loses precision: use the normal.
   const auto two_sided = [dof](double t) {
-    return std::isinf(dof) ? std::erfc(t / std::sqrt(2.0)) : studentTTwoSidedP(t, dof);
+    return dof > 1e7 ? std::erfc(t / std::sqrt(2.0)) : studentTTwoSidedP(t, dof);
   };
   double lo = 0.0, hi = 1.0;
   while (two_sided(hi) > tail && hi < 1e12) hi *= 2.0;  // bracket: the tail falls with t

@@ -536,7 +536,11 @@ int main(int argc, char** argv) {
                   << (sum_params.empty() ? std::string("(the paper's)") : sum_params) << ".\n";
       if (!sum_json.empty()) {
         std::ofstream out(sum_json);
-        out << metering::summaryJson(records, groups, halvings, comparisons);
+        auto j = nlohmann::json::parse(metering::summaryJson(records, groups, halvings, comparisons));
+        j["remeasured_angle_band_pct"] = sum_angle_band.empty() ? nlohmann::json(nullptr) : nlohmann::json(sum_angle_band);
+        j["include_unidentified"] = sum_include_unidentified;
+        j["unidentified_left_out"] = sum_include_unidentified ? 0 : unidentified.total;
+        out << j.dump(2);
         if (!out.flush()) throw dem::InputError(sum_json + ": cannot write this file");
         std::printf("wrote %s\n", sum_json.c_str());
       }

@@ -70,7 +70,7 @@ std::vector<FeatureRow> compareFeatures(const std::vector<MeasuredFeature>& meas
   for (const auto& f : files) {
     auto j = experiment::readRecord(f, "seedbox");
     const std::string k = j.value("test_key", std::string());
-    if (test_key.empty()) test_key = k;
+    if (recs.empty()) test_key = k;
     else if (k != test_key)
       throw InputError(f.string() + ": key 'test_key': " + k + " differs from " + test_key + " of " +
                        files.front().string() + " (another test, not a replicate): one test per folder");
@@ -90,6 +90,7 @@ std::vector<FeatureRow> compareFeatures(const std::vector<MeasuredFeature>& meas
       if (j[m.name].is_null()) continue;  // the run had no feature result: counted out
       if (!j[m.name].is_number()) throw InputError(files[i].string() + ": key '" + m.name + "': expected a number");
       if (j.value("settled", false)) sim.push_back(j[m.name].get<double>());
+      else ++row.n_unsettled;
     }
     if (sim.empty()) throw InputError(runs.string() + ": no settled run with a value of '" + m.name + "'");
     row.n_sim = static_cast<int>(sim.size());
@@ -134,7 +135,10 @@ std::string compareMarkdown(const std::vector<std::vector<FeatureRow>>& sets) {
                             : *r.resolved ? "differs (resolved)"
                                           : "not resolved from the measurement";
       if (r.resolved && !r.measured_scatter_known) verdict += "; measurement scatter unknown";
-      std::string p = r.p ? std::to_string(*r.p).substr(0, 6) : "—";
+      char pb[32] = "—";
+      if (r.p) std::snprintf(pb, sizeof pb, "%.2g", *r.p);
+      const std::string p = pb;
+      if (r.n_unsettled > 0) verdict += "; " + std::to_string(r.n_unsettled) + " runs not at rest left out";
       std::snprintf(b, sizeof b, "| %s [%s] | %s | %s | %s | %+.2f %% | %s | %s |\n", r.name.c_str(), r.unit.c_str(),
                     r.runs.c_str(), ms(r.sim_mean, r.sim_sd, r.n_sim).c_str(),
                     ms(r.meas_mean, r.meas_sd, r.n_meas).c_str(), r.difference_pct, p.c_str(), verdict.c_str());
@@ -152,7 +156,7 @@ nlohmann::json compareJson(const std::vector<std::vector<FeatureRow>>& sets) {
                    {"sim_mean", r.sim_mean}, {"sim_sd", opt(r.sim_sd)}, {"n_measured", r.n_meas},
                    {"measured_mean", r.meas_mean}, {"measured_sd", opt(r.meas_sd)},
                    {"difference_pct", r.difference_pct}, {"p_welch", opt(r.p)}, {"resolved", opt(r.resolved)},
-                   {"measured_scatter_known", r.measured_scatter_known}});
+                   {"measured_scatter_known", r.measured_scatter_known}, {"n_unsettled", r.n_unsettled}});
   return j;
 }
 

@@ -24,6 +24,7 @@ std::vector<MeasuredFeature> loadMeasuredFeatures(const std::filesystem::path& f
 struct FeatureRow {
   std::string name, unit, runs;   ///< runs: the folder
   int n_sim = 0, n_meas = 0;
+  int n_unsettled = 0;            ///< records of runs not at rest, left out of the simulated mean
   double sim_mean = 0.0, meas_mean = 0.0;
   std::optional<double> sim_sd, meas_sd;   ///< n - 1; measured: the stated sd for one value
   double difference_pct = 0.0;              ///< 100 (sim - meas) / meas

@@ -87,6 +87,7 @@ SeedboxFeatures measureSeedbox(const std::vector<dem::Vec3>& x, const std::vecto
     out.fitted[static_cast<size_t>(c)] = 1;
   }
   out.columns_fitted = static_cast<int>(keep.size());
+  out.L2_extrapolated = (keep.back() + 0.5) * s.pixel < 0.9 * f.depth;  // keep is in column order
   out.surface_rms_mm = std::sqrt(ss / static_cast<double>(keep.size())) * 1e3;
   out.slope = b;
   out.top_at_plate_m = a;

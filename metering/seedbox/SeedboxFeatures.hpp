@@ -51,6 +51,9 @@ struct SeedboxFeatures {
   double surface_angle_deg = 0.0;  ///< atan of the fitted slope; > 0: the surface is higher at the plate
   double surface_rms_mm = 0.0;     ///< rms of the kept columns about the line
   int columns = 0, columns_fitted = 0;
+  /// No fitted column within 10 % of the depth from the cover: L2 is the
+  /// line extrapolated to the cover, not a surface seen there.
+  bool L2_extrapolated = false;
   double slope = 0.0;           ///< dT/dd of the fitted line (dimensionless, + = rising towards the cover)
   double top_at_plate_m = 0.0;  ///< fitted T at d = 0 [m, world z]
   std::vector<double> d_mm, top_mm;  ///< the profile (top NaN where a column is empty), top above floor_low_z

@@ -75,6 +75,9 @@ void validateSeedboxConfig(const SeedboxConfig& cfg) {
   positiveFinite(cfg.time_limit, "--time-limit [s]");
   positiveFinite(cfg.stall_limit, "the stall limit [s]");
   positiveFinite(cfg.stiffness_scale, "--stiffness-scale");
+  if (static_cast<double>(cfg.seeds) / cfg.rate >= cfg.time_limit)
+    throw InputError("seedbox: generating " + std::to_string(cfg.seeds) + " seeds at " + std::to_string(cfg.rate) +
+                     " seeds/s takes longer than --time-limit " + std::to_string(cfg.time_limit) + " s");
   if (cfg.plate_rpm && !std::isfinite(*cfg.plate_rpm)) throw InputError("seedbox: --plate-rpm must be finite");
   double total = 0.0;
   for (double w : cfg.mix) {
@@ -142,7 +145,6 @@ SeedboxResult runSeedbox(const SeedboxConfig& cfg) {
     size_t k = 0;
     while (experiment::kMixShapes[k] != s) ++k;
     shape_index.push_back(static_cast<int>(k));
-    ++res.seeds_by_shape[k];
     r_bound = std::max(r_bound, sim.clumpTemplate(templates.back()).bounding_radius);
     r_max = std::max(r_max, sim.clumpTemplate(templates.back()).maxSphereRadius());
   }
@@ -203,6 +205,9 @@ SeedboxResult runSeedbox(const SeedboxConfig& cfg) {
     }
   };
 
+  // Rest is checked only once the last seed could have reached the floor
+  // (free fall from the top of the inlet), not the moment it is generated.
+  const double min_settle = std::sqrt(2.0 * std::max(0.0, fall) / 9.81);
   const long sample_every = std::max(1L, std::lround(cfg.sample_interval / res.time_step));
   const long max_steps = static_cast<long>(std::ceil(cfg.time_limit / res.time_step));
   auto last_log = std::chrono::steady_clock::now();
@@ -227,7 +232,7 @@ SeedboxResult runSeedbox(const SeedboxConfig& cfg) {
                                std::to_string(t) + " s");
     res.series_time.push_back(t);
     res.series_energy_speed.push_back(v_e);
-    if (filled && v_e < cfg.rest_speed) {
+    if (filled && t - res.fill_end >= min_settle && v_e < cfg.rest_speed) {
       res.settled = true;
       res.settle_time = t;
       break;
@@ -242,6 +247,7 @@ SeedboxResult runSeedbox(const SeedboxConfig& cfg) {
   }
   res.steps = sim.stepCount();
   res.seeds = static_cast<long>(next);
+  for (size_t b = 0; b < next; ++b) ++res.seeds_by_shape[shape_index[b]];  // the seeds generated
 
   // Where the seeds are: escaped the chamber, through the floor, or in the bed.
   const auto& B = sim.bodies();
@@ -316,6 +322,7 @@ nlohmann::json seedboxRecord(const SeedboxConfig& cfg, const SeedboxResult& r) {
     j["surface_angle_deg"] = f.surface_angle_deg;
     j["surface_rms_mm"] = f.surface_rms_mm;
     j["columns_fitted"] = f.columns_fitted;
+    j["L2_extrapolated"] = f.L2_extrapolated;
   } else {
     j["L1_mm"] = nullptr;
     j["L2_mm"] = nullptr;

@@ -166,6 +166,28 @@ TEST(Calibration, DefaultIntervalUsesTheTQuantileOfTheWelchSatterthwaiteDof) {
   EXPECT_FALSE(open.high_bounded);
 }
 
+TEST(Calibration, FiellerSetOfTwoRaysIsOpenNotBoundedAtTheFirstExit) {
+  // angle = mu - 5 with se_fit(mu)^2 = 0.1 (mu - 10)^2 (C00 10, C01 -1, C11 0.1)
+  // on 2 dof, an exact measurement at 1: mu* = 6, k = t(0.975, 2) = 4.303.
+  // (mu - 6)^2 <= k^2 0.1 (mu - 10)^2 fails only between 8.3 and 21.1: the
+  // 95 % set is (-inf, 8.3] U [21.1, inf), so the right side is open, not 8.3.
+  metering::PolyFit f;
+  f.degree = 1;
+  f.coef = {-5.0, 1.0};
+  f.dof = 2;
+  f.covariance = Eigen::MatrixXd(2, 2);
+  f.covariance << 10.0, -1.0, -1.0, 0.1;
+  MeasuredAngle m;
+  m.mean = 1.0;
+  const auto inv = metering::invertFit(f, 5.0, 7.0, m);
+  EXPECT_NEAR(inv.mu_r, 6.0, 1e-9);
+  const double k = 0.95 / std::sqrt(2 * 0.975 * 0.025), c = k * std::sqrt(0.1);
+  ASSERT_NEAR(inv.coverage, k, 1e-9);
+  EXPECT_FALSE(inv.high_bounded) << "reported " << inv.high << ", the gap starts at " << (6 - 10 * c) / (1 - c);
+  // The left side closes at zero (mu_r >= 0) without a gap: bounded.
+  EXPECT_TRUE(inv.low_bounded);
+}
+
 TEST(Calibration, NoFrictionAboveZeroIsDecidedByTheIntervalAtZero) {
   // Rising line, fit(0) = 25 +- se_f(0); measured 24.0 +- 0.5 (n = 1: known sd).
   const std::vector<double> x{0.0, 0.0, 0.1, 0.1};

@@ -588,10 +588,15 @@ TEST(ReposeSummary, LiftSpeedCriterionIsAnIntervalStatementDecidedOnSameFills) {
   EXPECT_TRUE(h.decided_on_pairs);
   // The independent piles alone could not decide it (pooled sd ~2 deg).
   EXPECT_LT(h.change_ci_deg->first, -metering::liftSpeedTolerance());
-  // Every fill 2 deg higher: the interval excludes zero: the angle changes.
+  // Every fill 2 deg higher: the interval lies beyond +1: the criterion fails.
   h = run({2.0, 2.1, 1.9});
   ASSERT_TRUE(h.quasi_static);
   EXPECT_FALSE(*h.quasi_static);
+  // 0.9 +- 0.25: resolved from zero but straddling +1: not decided either way.
+  h = run({0.8, 1.0, 0.9});
+  ASSERT_TRUE(h.paired_ci_deg);
+  EXPECT_GT(h.paired_ci_deg->first, 0.0);
+  EXPECT_FALSE(h.quasi_static.has_value());
   // Scattered same-fill changes: neither inside +-1 nor away from 0: not decided.
   h = run({-1.0, 1.5, 0.2});
   EXPECT_FALSE(h.quasi_static.has_value());
