@@ -1,5 +1,8 @@
 #include "metering/ReposeTest.hpp"
 
+#include "metering/experiment/RestCriterion.hpp"
+#include "metering/experiment/SeedMix.hpp"
+
 #include "dem/BinaryIO.hpp"
 #include "dem/Inserter.hpp"
 #include "dem/PlaneWall.hpp"
@@ -56,14 +59,11 @@ std::vector<dem::SeedShape> shapeSequence(const ReposeConfig& cfg, dem::Rng& rng
     return out;
   }
   if (cfg.mix_ratio.size() != 3) throw InputError("repose: the mix ratio needs three weights (horse-tooth:prism:spherical)");
-  const dem::SeedShape kinds[3] = {dem::SeedShape::HorseTooth, dem::SeedShape::Prism, dem::SeedShape::Spheroid};
   const double total = cfg.mix_ratio[0] + cfg.mix_ratio[1] + cfg.mix_ratio[2];
   if (!(total > 0.0) || *std::min_element(cfg.mix_ratio.begin(), cfg.mix_ratio.end()) < 0.0)
     throw InputError("repose: mix ratio weights must be >= 0 with a positive sum");
-  const std::vector<long> counts = apportion(cfg.seeds, cfg.mix_ratio);
-  for (size_t k = 0; k < 3; ++k) out.insert(out.end(), static_cast<size_t>(counts[k]), kinds[k]);
-  for (size_t k = out.size(); k > 1; --k) std::swap(out[k - 1], out[static_cast<size_t>(rng.uniformInt(k))]);
-  return out;
+  // The experiments' shared mix (the same draws as before it was shared).
+  return experiment::shapeSequence(cfg.seeds, {cfg.mix_ratio[0], cfg.mix_ratio[1], cfg.mix_ratio[2]}, rng);
 }
 
 void setRolling(dem::MaterialTable& m, const std::string& a, const std::string& b, double mu) {
@@ -72,16 +72,6 @@ void setRolling(dem::MaterialTable& m, const std::string& a, const std::string& 
   m.setPair(a, b, p);
 }
 
-/// The rest criterion's speed [m/s]: v_E = sqrt(2 E_kin / M), E_kin the
-/// total kinetic energy, translational *and rotational*, M the total mass.
-/// It is the rms translational speed only when nothing spins; a pile whose
-/// seeds rock in place has v_E above its rms speed. Named "kinetic-energy
-/// speed" in the logs and docs (until 2026-12-19 it was called "rms speed").
-double energySpeed(const dem::Simulation& sim) {
-  double m = 0.0;
-  for (size_t b = 0; b < sim.bodies().size(); ++b) m += sim.bodies().mass[b];
-  return m > 0.0 ? std::sqrt(2.0 * sim.kineticEnergy() / m) : 0.0;
-}
 
 }  // namespace
 
@@ -474,7 +464,7 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
     res.series.mean_speed.push_back(B.size() ? speed / static_cast<double>(B.size()) : 0.0);
     res.series.inside.push_back(inside);
     res.series.inserted.push_back(static_cast<int>(B.size()));
-    const double v_e = energySpeed(sim);
+    const double v_e = experiment::energySpeed(sim);  // the rest criterion (RestCriterion.hpp)
     // Generation stalled: seeds are due, none could be placed for
     // settle_limit and the seeds in the tube are at rest, so no room will
     // open in the insertion slab (very high rolling friction, too many seeds

@@ -8,6 +8,7 @@
 #include "metering/Scenario.hpp"
 #include "metering/Version.hpp"
 #include "metering/WallFactory.hpp"
+#include "metering/experiment/RestCriterion.hpp"
 #include "metering/seedbox/SeedboxPicture.hpp"
 
 #include <spdlog/spdlog.h>
@@ -33,13 +34,6 @@ std::filesystem::path paramsPath(const SeedboxConfig& c) {
 
 void positiveFinite(double v, const char* what) {
   if (!(v > 0.0) || !std::isfinite(v)) throw InputError(std::string("seedbox: ") + what + " must be a finite number > 0");
-}
-
-/// The kinetic-energy speed sqrt(2 E_kin / M) [m/s], rotation included (the rest criterion).
-double energySpeed(const dem::Simulation& sim) {
-  double m = 0.0;
-  for (size_t b = 0; b < sim.bodies().size(); ++b) m += sim.bodies().mass[b];
-  return m > 0.0 ? std::sqrt(2.0 * sim.kineticEnergy() / m) : 0.0;
 }
 
 /// The seed materials (one per shape) and the walls' materials, with the
@@ -226,7 +220,7 @@ SeedboxResult runSeedbox(const SeedboxConfig& cfg) {
     }
     sim.step();
     if (k % sample_every != 0) continue;
-    const double t = sim.time(), v_e = energySpeed(sim);
+    const double t = sim.time(), v_e = experiment::energySpeed(sim);
     if (!std::isfinite(v_e))
       throw std::runtime_error("seedbox: the simulation became unstable (non-finite kinetic energy) at t = " +
                                std::to_string(t) + " s");

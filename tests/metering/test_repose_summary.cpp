@@ -605,3 +605,26 @@ TEST(ReposeSummary, LiftSpeedCriterionIsAnIntervalStatementDecidedOnSameFills) {
             std::string::npos);
   fs::remove_all(d);
 }
+
+TEST(ReposeSummary, TheValidationRecordsStillReadAndGroup) {
+  // Every record in docs/validation/ must stay readable by the current code
+  // (the project's results rest on them), and the identified ones are those
+  // that carry both keys, counted here independently of the reader.
+  const fs::path dir = fs::path(SEEDDEM_SOURCE_DIR) / "docs/validation";
+  int files = 0, with_both = 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (e.path().extension() != ".json") continue;
+    ++files;
+    std::ifstream in(e.path());
+    const auto j = nlohmann::json::parse(in);
+    if (j.contains("code_version") && j.contains("scenario_digest")) ++with_both;
+  }
+  ASSERT_GT(files, 0);
+  auto recs = metering::readReposeRecords({dir});
+  EXPECT_EQ(static_cast<int>(recs.size()), files);
+  const auto groups = metering::groupReposeRecords(recs);
+  EXPECT_GT(groups.size(), 5u);
+  const auto u = metering::dropUnidentified(recs);
+  EXPECT_EQ(static_cast<int>(recs.size()), with_both);
+  EXPECT_EQ(u.total, files - with_both);
+}
