@@ -418,6 +418,9 @@ std::uint64_t runSeed(const CalibrationConfig& cfg, size_t value_index, int repl
 
 std::pair<std::string, std::string> calibratedPair(const CalibrationConfig& cfg) {
   if (cfg.pair) return *cfg.pair;
+  if (cfg.base.shape == kSphereShape)
+    throw InputError("calibrate: --shape sphere (monodisperse spheres for comparison with other codes) is not "
+                     "calibrated against Table 2; use --shape spherical for the spherical seeds");
   const auto s = dem::parseSeedShape(cfg.base.shape);
   if (!s) throw InputError("calibrate: --shape must be " + dem::seedShapeNames() + " (or give --pair A:B)");
   const std::string n(dem::toString(*s));
