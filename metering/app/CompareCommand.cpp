@@ -12,7 +12,7 @@ namespace seeddem::metering::app {
 
 Subcommand addCompareCommand(CLI::App& parent) {
   struct Options {
-    std::string measured, json;
+    std::string measured, json, svg;
     std::vector<std::string> runs;
   };
   auto o = std::make_shared<Options>();
@@ -25,6 +25,7 @@ Subcommand addCompareCommand(CLI::App& parent) {
       ->required()
       ->expected(1, 2);
   f->add_option("--json", o->json, "write the rows as JSON");
+  f->add_option("--svg", o->svg, "simulated against measured per feature, like the paper's Fig. 17d/e (SVG)");
   c.run = [o]() -> int {
     const auto measured = seedbox::loadMeasuredFeatures(o->measured);
     std::vector<std::vector<seedbox::FeatureRow>> sets;
@@ -35,6 +36,10 @@ Subcommand addCompareCommand(CLI::App& parent) {
       out << seedbox::compareJson(sets).dump(2) << "\n";
       if (!out.flush()) throw dem::InputError(o->json + ": cannot write this file");
       std::printf("wrote %s\n", o->json.c_str());
+    }
+    if (!o->svg.empty()) {
+      seedbox::writeCompareSvg(o->svg, sets);
+      std::printf("wrote %s\n", o->svg.c_str());
     }
     return 0;
   };

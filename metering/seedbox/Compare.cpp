@@ -2,6 +2,7 @@
 
 #include "dem/Types.hpp"
 #include "metering/Statistics.hpp"
+#include "metering/SvgPlot.hpp"
 #include "metering/experiment/RunRecord.hpp"
 #include "metering/io/TomlReader.hpp"
 
@@ -145,6 +146,41 @@ std::string compareMarkdown(const std::vector<std::vector<FeatureRow>>& sets) {
       s += b;
     }
   return s;
+}
+
+void writeCompareSvg(const std::filesystem::path& file, const std::vector<std::vector<FeatureRow>>& sets) {
+  SvgChart c;
+  c.title = "feature sizes: simulated (mean, sd between runs) and measured";
+  c.x_label = "feature (1, 2, ... in the measured file's order)";
+  c.y_label = sets.empty() || sets.front().empty() ? "value" : "value [" + sets.front().front().unit + "]";
+  SvgSeries meas;
+  meas.style = SvgSeries::Style::Markers;
+  meas.label = "measured";
+  meas.color = "#000000";
+  meas.width = 5.0;
+  const char* colors[2] = {"#ff7f0e", "#1f77b4"};
+  for (size_t s = 0; s < sets.size(); ++s) {
+    SvgSeries sim;
+    sim.style = SvgSeries::Style::Markers;
+    sim.label = "simulated: " + (sets[s].empty() ? std::string() : sets[s].front().runs);
+    sim.color = colors[s % 2];
+    sim.width = 4.0;
+    for (size_t k = 0; k < sets[s].size(); ++k) {
+      const auto& r = sets[s][k];
+      sim.x.push_back(k + 1.0 + (s == 0 ? -0.12 : 0.12));
+      sim.y.push_back(r.sim_mean);
+      sim.y_err.push_back(r.sim_sd.value_or(0.0));
+      if (s == 0) {
+        meas.x.push_back(k + 1.0);
+        meas.y.push_back(r.meas_mean);
+      }
+    }
+    c.series.push_back(sim);
+  }
+  c.series.push_back(meas);
+  c.x_min = 0.5;
+  c.x_max = (sets.empty() ? 1.0 : static_cast<double>(sets.front().size())) + 0.5;
+  writeSvg(file, c);
 }
 
 nlohmann::json compareJson(const std::vector<std::vector<FeatureRow>>& sets) {

@@ -44,4 +44,10 @@ std::vector<FeatureRow> compareFeatures(const std::vector<MeasuredFeature>& meas
 std::string compareMarkdown(const std::vector<std::vector<FeatureRow>>& sets);
 nlohmann::json compareJson(const std::vector<std::vector<FeatureRow>>& sets);
 
+/// Simulated against measured per feature, like the paper's Fig. 17d/e: the
+/// measured value (black) and each folder's mean with its sd between runs
+/// as a bar (first folder orange, "before"; second blue, "after"); features
+/// along x in the measured file's order. SVG.
+void writeCompareSvg(const std::filesystem::path& file, const std::vector<std::vector<FeatureRow>>& sets);
+
 }  // namespace seeddem::metering::seedbox

@@ -285,6 +285,11 @@ TEST(Seedbox, CompareGivesTableFourRowsWithWelchTests) {
   EXPECT_NEAR(*rows[0].p, 1.0 - t / std::sqrt(2.0 + t * t) * (t < 0 ? -1 : 1), 1e-9);  // closed form, 2 dof
   EXPECT_FALSE(*rows[0].resolved);
   EXPECT_FALSE(rows[0].measured_scatter_known);
+  // The Fig. 17d/e-style picture names both series.
+  seedbox::writeCompareSvg(d / "cmp.svg", {rows});
+  const std::string svg = readText(d / "cmp.svg");
+  EXPECT_NE(svg.find("measured"), std::string::npos);
+  EXPECT_NE(svg.find("simulated"), std::string::npos);
   // A record of another test in the folder is refused.
   nlohmann::json other{{"seed", 9}, {"settled", true}, {"L1_mm", 1.0}, {"L2_mm", 1.0}, {"test_key", "u"}};
   experiment::writeRecord(d / "runs" / "z.json", other, "seedbox");
