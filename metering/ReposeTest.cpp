@@ -2,6 +2,8 @@
 
 #include "metering/experiment/RestCriterion.hpp"
 #include "metering/experiment/SeedMix.hpp"
+#include "metering/experiment/TimeStepProbe.hpp"
+#include "metering/io/ParseNumber.hpp"
 
 #include "dem/BinaryIO.hpp"
 #include "dem/Inserter.hpp"
@@ -210,25 +212,7 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   const double v_impact = cfg.insert_speed + std::sqrt(2.0 * 9.81 * cfg.fill_top);
   double dt = 0.0;
   {
-    dem::Simulation probe(mt, sc);
-    size_t lightest = 0;
-    auto mass = [&](size_t k) { return sim.clumpTemplate(templates[k]).volume * mt.material(materials[k]).density; };
-    for (size_t k = 0; k < templates.size(); ++k)
-      if (mass(k) < mass(lightest)) lightest = k;
-    // The largest sphere of any seed bounds R* from above.
-    double rmax = 0.0;
-    for (int t : templates) rmax = std::max(rmax, sim.clumpTemplate(t).maxSphereRadius());
-    const int pt = probe.addTemplate(sim.clumpTemplate(templates[lightest]));
-    const int big = probe.addTemplate(dem::ClumpTemplate::fromSpheres("probe", {{Vec3::Zero(), rmax}}));
-    for (int k = 0; k < 2; ++k) {
-      dem::BodyInit b;
-      b.template_id = k == 0 ? pt : big;
-      b.material = materials[lightest];
-      b.position = Vec3(0.1 * k, 0, 0.05);
-      probe.addBody(b);
-    }
-    probe.addWall(std::make_unique<dem::PlaneWall>(Vec3::Zero(), Vec3::UnitZ(), plexi));
-    const auto est = probe.estimateTimeStep(v_impact);
+    const auto est = experiment::probeTimeStep(sim, templates, materials, plexi, v_impact);
     dt = cfg.time_step ? *cfg.time_step : est.recommended;
     if (cfg.time_step && *cfg.time_step > est.critical)
       throw InputError("repose: time step " + std::to_string(*cfg.time_step) + " s exceeds the stability limit " +
@@ -1040,16 +1024,10 @@ nlohmann::json silhouettesJson(const ReposeAngleResult& a) {
 std::pair<double, double> parseAngleBand(const std::string& text) {
   const auto colon = text.find(':');
   auto num = [&](const std::string& t) {
-    size_t used = 0;
-    double v = 0.0;
-    try {
-      v = std::stod(t, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (t.empty() || used != t.size() || !std::isfinite(v))
+    const auto v = io::parseFiniteNumber(t);
+    if (!v)
       throw InputError("--angle-band '" + text + "': '" + t + "' is not a number (expected LOW:HIGH in % of the pile height, e.g. 20:80)");
-    return v;
+    return *v;
   };
   if (colon == std::string::npos)
     throw InputError("--angle-band '" + text + "': expected LOW:HIGH in % of the pile height, e.g. 20:80");

@@ -43,10 +43,9 @@ Subcommand addSeedboxCommand(CLI::App& parent) {
     cfg.mix = experiment::parseMix(o->mix);
     if (rpm->count() > 0) cfg.plate_rpm = o->plate_rpm;
     cfg.png = o->png;
-    // Check every input and output before the run (a bad file costs no run time).
+    // Check the settings and the outputs before the run; runSeedbox checks
+    // the device and parameter files before it simulates anything.
     seedbox::validateSeedboxConfig(cfg);
-    (void)seedbox::loadDevice(cfg.device.empty() ? std::filesystem::path(SEEDDEM_SOURCE_DIR) / "meshes/seed_meter/device.toml"
-                                                 : cfg.device);
     for (const std::string& f : {o->json, o->png})
       if (!f.empty()) {
         const bool existed = std::filesystem::exists(f);

@@ -2,6 +2,7 @@
 
 #include "dem/Types.hpp"
 #include "metering/Scenario.hpp"
+#include "metering/io/ParseNumber.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -37,14 +38,9 @@ MixWeights parseMix(const std::string& text, const std::string& option) {
     std::string p = parts[k];
     p.erase(0, p.find_first_not_of(" \t"));
     p.erase(p.find_last_not_of(" \t") + 1);
-    size_t used = 0;
-    double v = 0.0;
-    try {
-      v = std::stod(p, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (p.empty() || used != p.size() || !std::isfinite(v)) throw InputError(where + "'" + p + "' is not a number" + expected);
+    const auto n = io::parseFiniteNumber(p);
+    if (!n) throw InputError(where + "'" + p + "' is not a number" + expected);
+    const double v = *n;
     if (v < 0.0) throw InputError(where + "weight '" + p + "' is negative" + expected);
     w[k] = v;
   }

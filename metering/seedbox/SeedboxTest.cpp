@@ -9,6 +9,7 @@
 #include "metering/Version.hpp"
 #include "metering/WallFactory.hpp"
 #include "metering/experiment/RestCriterion.hpp"
+#include "metering/experiment/TimeStepProbe.hpp"
 #include "metering/seedbox/SeedboxPicture.hpp"
 
 #include <spdlog/spdlog.h>
@@ -130,7 +131,7 @@ SeedboxResult runSeedbox(const SeedboxConfig& cfg) {
   sc.threads = cfg.threads;
   dem::Simulation sim(mt, sc);
   std::vector<int> templates, materials, shape_index;
-  double r_bound = 0.0, r_max = 0.0;
+  double r_bound = 0.0;
   SeedboxResult res;
   for (dem::SeedShape s : order) {
     const std::string name(dem::toString(s));
@@ -140,7 +141,6 @@ SeedboxResult runSeedbox(const SeedboxConfig& cfg) {
     while (experiment::kMixShapes[k] != s) ++k;
     shape_index.push_back(static_cast<int>(k));
     r_bound = std::max(r_bound, sim.clumpTemplate(templates.back()).bounding_radius);
-    r_max = std::max(r_max, sim.clumpTemplate(templates.back()).maxSphereRadius());
   }
   for (const auto& w : walls) sim.addWall(makeMeshWall(w));
 
@@ -150,22 +150,7 @@ SeedboxResult runSeedbox(const SeedboxConfig& cfg) {
   const double fall = dev.inlet.max.z() - dev.floor_low_z;
   const double v_impact = cfg.insert_speed + std::sqrt(2.0 * 9.81 * std::max(0.0, fall));
   {
-    dem::Simulation probe(mt, sc);
-    size_t lightest = 0;
-    auto mass = [&](size_t k) { return sim.clumpTemplate(templates[k]).volume * mt.material(materials[k]).density; };
-    for (size_t k = 0; k < templates.size(); ++k)
-      if (mass(k) < mass(lightest)) lightest = k;
-    const int pt = probe.addTemplate(sim.clumpTemplate(templates[lightest]));
-    const int big = probe.addTemplate(dem::ClumpTemplate::fromSpheres("probe", {{Vec3::Zero(), r_max}}));
-    for (int k = 0; k < 2; ++k) {
-      dem::BodyInit b;
-      b.template_id = k == 0 ? pt : big;
-      b.material = materials[lightest];
-      b.position = Vec3(0.1 * k, 0, 0.05);
-      probe.addBody(b);
-    }
-    probe.addWall(std::make_unique<dem::PlaneWall>(Vec3::Zero(), Vec3::UnitZ(), walls.front().material));
-    const auto est = probe.estimateTimeStep(v_impact);
+    const auto est = experiment::probeTimeStep(sim, templates, materials, walls.front().material, v_impact);
     res.time_step = est.recommended;
     if (!cfg.quiet) spdlog::info("seedbox: {}", est.describe());
   }
@@ -282,8 +267,10 @@ SeedboxResult runSeedbox(const SeedboxConfig& cfg) {
 nlohmann::json seedboxRecord(const SeedboxConfig& cfg, const SeedboxResult& r) {
   nlohmann::json j;
   j["code_version"] = codeVersion();
-  j["run_key"] = seedboxRunKey(cfg);
-  j["test_key"] = experiment::keyDigest(seedboxTestKey(cfg));
+  nlohmann::json key = seedboxTestKey(cfg);  // reads the device once for both keys
+  j["test_key"] = experiment::keyDigest(key);
+  key["seed"] = cfg.seed;                     // = seedboxRunKey(cfg)
+  j["run_key"] = key;
   j["device_file"] = devicePath(cfg).string();
   j["params_file"] = paramsPath(cfg).string();
   j["seed"] = cfg.seed;
