@@ -8,6 +8,7 @@
 #include "dem/Types.hpp"
 
 #include <cmath>
+#include <numbers>
 
 namespace seeddem::dem::kernels {
 
@@ -24,6 +25,13 @@ inline double hertzStiffness(double E_star, double R_star, double overlap) {
 /// Mindlin no-slip tangential stiffness St = 8 G* sqrt(R* d) [N/m].
 inline double mindlinStiffness(double G_star, double R_star, double overlap) {
   return 8.0 * G_star * std::sqrt(R_star * overlap);
+}
+/// Linear cohesion force magnitude F_coh = k A [N] (EDEM's "Linear Cohesion"
+/// model): k = cohesion energy density [J/m^3 = N/m^2], A = pi a^2
+/// the Hertz contact area with a^2 = R* d, so F_coh = k pi R* d. Attractive,
+/// along the normal, only while the surfaces overlap (d > 0).
+inline double linearCohesionForce(double k, double R_star, double overlap) {
+  return k * std::numbers::pi * R_star * overlap;
 }
 /// Damping coefficient gamma = -2 sqrt(5/6) beta sqrt(S m*) >= 0 [kg/s]
 /// (Tsuji et al. 1992 form as in EDEM; beta <= 0 from e).
@@ -62,14 +70,18 @@ struct ContactHistory {
 };
 
 struct ContactResult {
-  double fn = 0.0;                    ///< total normal force magnitude (>= 0) [N]
-  Vec3 normal_force = Vec3::Zero();   ///< on i [N]
+  /// Repulsive normal force max(0, Hertz + damping) (>= 0) [N]: the force the
+  /// Coulomb limit and the rolling torque use (also with cohesion).
+  double fn = 0.0;
+  double fn_cohesion = 0.0;           ///< attractive linear-cohesion force magnitude (>= 0) [N]
+  Vec3 normal_force = Vec3::Zero();   ///< net normal force on i, (fn - fn_cohesion) n [N]
   Vec3 tangential_force = Vec3::Zero();  ///< on i [N]
   Vec3 roll_torque_i = Vec3::Zero();  ///< rolling torque on body i [N m]
   Vec3 roll_torque_j = Vec3::Zero();  ///< rolling torque on body j [N m]
 };
 
-/// Normal slot: Hertz elastic + Tsuji damping, no attraction (Fn >= 0).
+/// Normal slot: Hertz elastic + Tsuji damping, clamped at 0 (Fn >= 0); the
+/// cohesion slot (evaluate) subtracts its attraction after the clamp.
 inline double normalForce(const PairConstants& pc, const ContactInput& c, double vn, double* Sn_out) {
   const double Sn = hertzStiffness(pc.E_star, c.R_star, c.overlap);
   const double fe = hertzForce(pc.E_star, c.R_star, c.overlap);
@@ -174,7 +186,11 @@ inline void rollingTorque(const PairConstants& pc, const ContactInput& c, double
   }
 }
 
-/// The composed law: normal -> damping -> tangential -> rolling.
+/// The composed law: normal -> damping -> cohesion -> tangential -> rolling.
+/// Cohesion only adds the attraction to the net normal force; the tangential
+/// and rolling slots take the repulsive fn (docs/theory.md, "Linear
+/// cohesion"). With cohesion_energy_density = 0 no cohesion arithmetic runs,
+/// so results are bitwise those of the law without it.
 inline ContactResult evaluate(const PairConstants& pc, const ContactInput& c, ContactHistory& h) {
   ContactResult r;
   const double vn = c.v_rel.dot(c.n);
@@ -182,6 +198,10 @@ inline ContactResult evaluate(const PairConstants& pc, const ContactInput& c, Co
   double Sn = 0.0;
   r.fn = normalForce(pc, c, vn, &Sn);
   r.normal_force = r.fn * c.n;
+  if (const double k = pc.params.cohesion_energy_density; k != 0.0) {
+    r.fn_cohesion = linearCohesionForce(k, c.R_star, c.overlap);
+    r.normal_force = (r.fn - r.fn_cohesion) * c.n;
+  }
   r.tangential_force = tangentialForce(pc, c, vt, r.fn, h.shear);
   rollingTorque(pc, c, r.fn, Sn, h.roll, r.roll_torque_i, r.roll_torque_j);
   return r;

@@ -1,6 +1,6 @@
 #pragma once
 // Contact laws composed from fixed slots (LAMMPS GRANULAR style):
-// normal -> damping -> tangential -> rolling, evaluated in that order.
+// normal -> damping -> cohesion -> tangential -> rolling, evaluated in that order.
 // Every sub-model is registered once in the tables below; the scenario
 // reader, the CLI and the docs all read the same registry.
 #include <array>
@@ -12,6 +12,12 @@ namespace seeddem::dem {
 
 enum class NormalModel { Hertz };
 enum class DampingModel { Tsuji };          ///< EDEM/Tsuji viscous damping with beta(e), no attraction
+/// Cohesion (adhesion) of coated seeds. Not chosen by name: a pair with
+/// PairParameters::cohesion_energy_density > 0 uses Linear, one with 0 None.
+enum class CohesionModel {
+  None,    ///< no attraction (default)
+  Linear,  ///< EDEM linear cohesion: attractive F = k A = k pi R* d while overlapping
+};
 enum class TangentialModel { MindlinNoSlip };
 /// Rolling resistance (Ai, Chen, Rotter & Ooi 2011 classification).
 enum class RollingModel {
@@ -43,6 +49,13 @@ inline constexpr std::array<SubModelInfo<NormalModel>, 1> kNormalModels{{
 inline constexpr std::array<SubModelInfo<DampingModel>, 1> kDampingModels{{
     {DampingModel::Tsuji, "tsuji",
      "EDEM/Tsuji: -2 sqrt(5/6) beta sqrt(S m*) v, beta = ln e / sqrt(ln^2 e + pi^2)", 0}}};
+inline constexpr std::array<SubModelInfo<CohesionModel>, 2> kCohesionModels{{
+    {CohesionModel::None, "none", "no cohesion (cohesion_energy_density = 0, the default)", 0},
+    {CohesionModel::Linear, "linear",
+     "EDEM linear cohesion: attractive normal force k pi R* d during overlap, k = cohesion_energy_density "
+     "[J/m^3]; Coulomb limit and rolling torque keep the repulsive Hertz + damping force",
+     0},
+}};
 inline constexpr std::array<SubModelInfo<TangentialModel>, 1> kTangentialModels{{
     {TangentialModel::MindlinNoSlip, "mindlin_no_slip",
      "Mindlin no-slip: St = 8 G* sqrt(R* d), spring history, Coulomb limit mu_s |Fn|", 3}}};
@@ -53,11 +66,13 @@ std::string_view toString(RollingModel m);
 /// "none | standard | rvd | epsd", for error messages.
 std::string rollingModelNames();
 
-/// The composed model. Only rolling is switchable per pair today; the other
-/// slots have a single registered option each.
+/// The composed model. Rolling is switchable per pair by name and cohesion
+/// by its parameter (cohesion_energy_density > 0); the other slots have a
+/// single registered option each.
 struct ContactModel {
   NormalModel normal = NormalModel::Hertz;
   DampingModel damping = DampingModel::Tsuji;
+  CohesionModel cohesion = CohesionModel::None;
   TangentialModel tangential = TangentialModel::MindlinNoSlip;
 };
 

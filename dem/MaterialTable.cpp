@@ -69,6 +69,7 @@ void MaterialTable::setPair(int a, int b, const PairParameters& p) {
   nonneg(p.static_friction, "static_friction");
   nonneg(p.rolling_friction, "rolling_friction");
   nonneg(p.rolling_damping, "rolling_damping");
+  nonneg(p.cohesion_energy_density, "cohesion_energy_density");
   for (auto [i, j] : {std::pair{a, b}, std::pair{b, a}}) {
     auto& pc = pairs_[static_cast<size_t>(i * size() + j)];
     pc.params = p;

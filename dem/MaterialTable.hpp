@@ -26,6 +26,10 @@ struct PairParameters {
   double rolling_friction = 0.0;  ///< mu_r [-], >= 0 (meaning depends on rolling_model)
   RollingModel rolling_model = RollingModel::Standard;
   double rolling_damping = 0.3;   ///< eta_r [-], EPSD only (Ai et al. 2011 model C)
+  /// k [J/m^3 = N/m^2], >= 0: linear cohesion (EDEM's "Linear Cohesion"
+  /// model), an attractive normal force k pi R* d while the surfaces
+  /// overlap (docs/theory.md, "Linear cohesion"). 0 = no cohesion (default).
+  double cohesion_energy_density = 0.0;
 };
 
 /// Mixed contact constants of a pair, precomputed once (docs/theory.md,
@@ -45,7 +49,7 @@ class MaterialTable {
   /// Poisson ratio outside (-1, 0.5)).
   int addMaterial(const Material& m);
   /// Sets the parameters of the unordered pair (a, b). Throws InputError for
-  /// invalid values (e outside (0,1], negative friction, NaN).
+  /// invalid values (e outside (0,1], negative friction or cohesion, NaN).
   void setPair(int a, int b, const PairParameters& p);
   void setPair(const std::string& a, const std::string& b, const PairParameters& p);
 

@@ -252,7 +252,7 @@ void parseMaterialsAndPairs(const Reader& r, const toml::table& root, dem::Mater
       const std::string path = "pairs[" + std::to_string(k) + "]";
       const toml::table& p = *pairs->get(k)->as_table();
       r.checkKeys(p, path, {"materials", "restitution", "static_friction", "rolling_friction", "rolling_model",
-                            "rolling_damping"});
+                            "rolling_damping", "cohesion_energy_density"});
       const toml::node* mn = p.get("materials");
       const toml::array* ma = mn ? mn->as_array() : nullptr;
       if (!ma || ma->size() != 2 || !ma->get(0)->as_string() || !ma->get(1)->as_string())
@@ -272,6 +272,8 @@ void parseMaterialsAndPairs(const Reader& r, const toml::table& root, dem::Mater
       pp.static_friction = r.number(p, path, "static_friction", std::nullopt, nonnegative, "a friction coefficient >= 0");
       pp.rolling_friction = r.number(p, path, "rolling_friction", 0.0, nonnegative, "a rolling friction coefficient >= 0");
       pp.rolling_damping = r.number(p, path, "rolling_damping", 0.3, nonnegative, "a damping ratio >= 0 (epsd only)");
+      pp.cohesion_energy_density = r.number(p, path, "cohesion_energy_density", 0.0, nonnegative,
+                                            "a cohesion energy density >= 0 [J/m^3]");
       const std::string model = r.string(p, path, "rolling_model", std::string("standard"));
       auto rm = dem::parseRollingModel(model);
       if (!rm) r.fail(p.get("rolling_model"), path + ".rolling_model",
