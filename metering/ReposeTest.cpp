@@ -80,8 +80,16 @@ void setRolling(dem::MaterialTable& m, const std::string& a, const std::string& 
 dem::MaterialTable reposeMaterials(const ReposeConfig& cfg) {
   dem::MaterialTable mt = loadMaterials(cfg.params.empty() ? sourcePath("metering/params/paper.toml") : cfg.params);
   const char* shape_names[3] = {"horse-tooth", "prism", "spherical"};
-  for (const char* s : shape_names)
-    if (!mt.find(s)) throw InputError("repose: the parameter file must define material '" + std::string(s) + "'");
+  // The seed materials this run can use: a "sphere" run only the spherical
+  // seeds', a single shape its own, a mix those of positive weight.
+  for (size_t k = 0; k < 3; ++k) {
+    const std::string s = shape_names[k];
+    bool used = true;
+    if (cfg.shape == kSphereShape) used = s == "spherical";
+    else if (cfg.shape == "mix") used = k >= cfg.mix_ratio.size() || cfg.mix_ratio[k] > 0.0;
+    else if (const auto shape = dem::parseSeedShape(cfg.shape)) used = s == dem::toString(*shape);
+    if (used && !mt.find(s)) throw InputError("repose: the parameter file must define material '" + s + "'");
+  }
   if (!mt.find("plexiglass")) throw InputError("repose: the parameter file must define material 'plexiglass'");
   if (cfg.stiffness_scale != 1.0) {
     dem::MaterialTable scaled;
@@ -97,7 +105,8 @@ dem::MaterialTable reposeMaterials(const ReposeConfig& cfg) {
   }
   if (cfg.mu_r) {
     if (cfg.shape == "mix") {
-      for (const char* s : shape_names) setRolling(mt, s, s, *cfg.mu_r);
+      for (const char* s : shape_names)
+        if (mt.find(s)) setRolling(mt, s, s, *cfg.mu_r);
     } else if (cfg.shape == kSphereShape) {
       setRolling(mt, "spherical", "spherical", *cfg.mu_r);  // the spheres are of the spherical seeds' material
     } else {
@@ -154,12 +163,13 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   if (cfg.lift_step_factor != 1.0 && cfg.adaptive_lift_step)
     throw InputError("repose: --lift-step-factor scales the fixed lift step; it cannot be combined with --lift-step adaptive");
   if (!cfg.checkpoint.empty()) positiveFinite(cfg.checkpoint_every, "--checkpoint-every [s]");
+  cfg.seed_scale.validate();
   const bool spheres_only = cfg.shape == kSphereShape;
   if (cfg.sphere_diameter && !spheres_only)
     throw InputError("repose: --diameter sets the sphere diameter of --shape sphere; --shape " + cfg.shape +
                      " takes its seed sizes from the paper's fitted distributions (docs/seeds.md)");
   if (spheres_only) {
-    const double d = *sphereDiameter(cfg);
+    const double d = *sphereDiameter(cfg) * cfg.seed_scale.size;  // as generated
     positiveFinite(d, "--diameter [m]");
     // The insertion region's diameter (the bore less 0.5 mm on each side).
     if (d >= 2.0 * cfg.tube_inner_radius - 1e-3)
@@ -186,13 +196,13 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   std::vector<int> templates;
   std::vector<std::string> shape_of;
   if (spheres_only) {
-    const double radius = 0.5 * *sphereDiameter(cfg);
+    const double radius = 0.5 * *sphereDiameter(cfg) * cfg.seed_scale.size;
     const int t = sim.addTemplate(dem::ClumpTemplate::fromSpheres(kSphereShape, {{Vec3::Zero(), radius}}));
     templates.assign(static_cast<size_t>(cfg.seeds), t);
     shape_of.assign(static_cast<size_t>(cfg.seeds), kSphereShape);
   }
   for (dem::SeedShape s : order) {
-    templates.push_back(sim.addTemplate(dem::buildSeed(s, dem::sampleSizes(s, rng), std::string(dem::toString(s)), cfg.clump)));
+    templates.push_back(sim.addTemplate(dem::buildSeed(s, cfg.seed_scale.apply(dem::sampleSizes(s, rng)), std::string(dem::toString(s)), cfg.clump)));
     shape_of.emplace_back(dem::toString(s));
   }
   // Body material per seed: its shape's ("sphere": the spherical seeds').
@@ -677,6 +687,8 @@ namespace {
 std::string materialsText(const ReposeConfig& c) {
   ReposeConfig plain;
   plain.params = c.params;
+  plain.shape = c.shape;  // the materials the run needs (the text is the file's either way)
+  plain.mix_ratio = c.mix_ratio;
   const dem::MaterialTable mt = reposeMaterials(plain);
   const auto seed_shape = [&](int m) {
     const std::string& n = mt.material(m).name;
@@ -699,6 +711,12 @@ std::string materialsText(const ReposeConfig& c) {
                     mt.material(j).name.c_str(), p.restitution, p.static_friction, mu_r,
                     static_cast<int>(p.rolling_model), p.rolling_damping);
       t += b;
+      // Only when on, so that the digests of runs without cohesion stay as they were.
+      if (p.cohesion_energy_density != 0.0) {
+        std::snprintf(b, sizeof b, "cohesion %s %s %.17g\n", mt.material(i).name.c_str(), mt.material(j).name.c_str(),
+                      p.cohesion_energy_density);
+        t += b;
+      }
     }
   return t;
 }
@@ -751,6 +769,7 @@ std::string reposeScenario(const ReposeConfig& c) {
                 {"band", {c.angle.band_low, c.angle.band_high}},
                 {"min_points", c.angle.min_points},
                 {"min_height_diameters", c.angle.min_height_diameters}};
+  if (!c.seed_scale.isDefault()) k["seed_scale"] = c.seed_scale.toJson();  // only when set: earlier digests stay
   return k.dump();  // keys sorted: canonical
 }
 
@@ -787,6 +806,7 @@ std::string reposeRunKey(const ReposeConfig& c) {
   k["tube_inner_radius"] = c.tube_inner_radius;
   // Only for the sphere shape, so that every other run's key stays as it was.
   if (const auto d = sphereDiameter(c)) k["sphere_diameter"] = *d;
+  if (!c.seed_scale.isDefault()) k["seed_scale"] = c.seed_scale.toJson();  // likewise: only when set
   return k.dump();
 }
 
@@ -812,6 +832,7 @@ std::string reposeJson(const ReposeConfig& cfg, const ReposeResult& r) {
   j["rest_criterion"] = "sqrt(2 E_kin / M) < rest_speed_m_s; E_kin translational + rotational, M total seed mass";
   j["shape"] = cfg.shape;
   if (const auto d = sphereDiameter(cfg)) j["sphere_diameter_m"] = *d;  // one sphere per seed, this diameter
+  if (!cfg.seed_scale.isDefault()) j["seed_scale"] = cfg.seed_scale.toJson();
   j["seed"] = cfg.seed;
   j["seeds"] = r.seeds;
   j["spheres"] = r.spheres;

@@ -8,6 +8,7 @@
 #include "dem/SeedShapes.hpp"
 #include "dem/Simulation.hpp"
 #include "metering/ReposeAngle.hpp"
+#include "metering/experiment/SeedScale.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -78,6 +79,10 @@ struct ReposeConfig {
   /// Surface resolution of the horse-tooth and prism clumps (docs/seeds.md,
   /// "Clump resolution"); the default is the documented layout.
   dem::ClumpResolution clump;
+  /// Scales the sampled seed sizes (and the "sphere" diameter) and per shape
+  /// the thickness (experiment/SeedScale.hpp); in the run key and the record
+  /// only when not all 1, so that earlier keys stay valid.
+  experiment::SeedScale seed_scale;
   /// Multiplies the seeds' shear modulus (reduced-stiffness option; 1 = paper).
   double stiffness_scale = 1.0;
   std::optional<double> time_step; ///< [s]; default: the recommended step

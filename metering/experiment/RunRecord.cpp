@@ -10,6 +10,8 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <functional>
+#include <thread>
 
 namespace seeddem::metering::experiment {
 
@@ -20,7 +22,13 @@ void writeRecord(const std::filesystem::path& file, nlohmann::json j, const std:
   j["experiment"] = experiment;
   if (!j.contains("code_version")) j["code_version"] = codeVersion();
   j["complete"] = true;
-  const std::filesystem::path tmp = file.string() + ".tmp";
+  // A name of its own per writer (process and thread), so that two writers
+  // of the same record (two diagnoses sharing a runs folder, MPI ranks)
+  // never write into each other's temporary file; the last rename wins and
+  // both wrote the same run.
+  const std::filesystem::path tmp =
+      file.string() + "." + std::to_string(::getpid()) + "." +
+      std::to_string(std::hash<std::thread::id>{}(std::this_thread::get_id()) % 1000000) + ".tmp";
   {
     std::ofstream o(tmp, std::ios::trunc);
     if (!o) throw InputError(file.string() + ": cannot write the run record: " + std::strerror(errno));

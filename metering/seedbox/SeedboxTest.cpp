@@ -63,6 +63,7 @@ dem::MaterialTable seedboxMaterials(const SeedboxConfig& cfg) {
 
 void validateSeedboxConfig(const SeedboxConfig& cfg) {
   if (cfg.seeds < 1 || cfg.seeds > 1000000) throw InputError("seedbox: --seeds must be between 1 and 1e6");
+  cfg.seed_scale.validate();
   positiveFinite(cfg.rate, "--rate [seeds/s]");
   if (!(cfg.insert_speed >= 0.0) || !std::isfinite(cfg.insert_speed)) throw InputError("seedbox: --insert-speed must be >= 0 m/s");
   positiveFinite(cfg.rest_speed, "the rest speed [m/s]");
@@ -94,6 +95,7 @@ nlohmann::json seedboxTestKey(const SeedboxConfig& c) {
   k["rest_speed"] = c.rest_speed;
   k["sample_interval"] = c.sample_interval;
   k["time_limit"] = c.time_limit;
+  if (!c.seed_scale.isDefault()) k["seed_scale"] = c.seed_scale.toJson();  // only when set: earlier keys stay
   k["features"] = {c.features.pixel, c.features.edge_margin, c.features.trim_k, c.features.min_scale,
                    c.features.trim_iterations, c.features.min_columns};
   // Input files by content: the parameter file, the device file and every mesh it names.
@@ -135,7 +137,7 @@ SeedboxResult runSeedbox(const SeedboxConfig& cfg) {
   SeedboxResult res;
   for (dem::SeedShape s : order) {
     const std::string name(dem::toString(s));
-    templates.push_back(sim.addTemplate(dem::buildSeed(s, dem::sampleSizes(s, rng), name)));
+    templates.push_back(sim.addTemplate(dem::buildSeed(s, cfg.seed_scale.apply(dem::sampleSizes(s, rng)), name)));
     materials.push_back(mt.index(name));
     size_t k = 0;
     while (experiment::kMixShapes[k] != s) ++k;

@@ -8,6 +8,7 @@
 // record's run_key says which, its test_key which runs are replicates.
 #include "metering/experiment/RunRecord.hpp"
 #include "metering/experiment/SeedMix.hpp"
+#include "metering/experiment/SeedScale.hpp"
 #include "metering/seedbox/Device.hpp"
 #include "metering/seedbox/SeedboxFeatures.hpp"
 
@@ -29,6 +30,8 @@ struct SeedboxConfig {
   double insert_speed = 0.5;      ///< [m/s] initial downward speed
   std::optional<double> plate_rpm;///< turn the plate (default: still, as in the paper's test)
   double stiffness_scale = 1.0;   ///< multiply the seed shear moduli (tests; 1 = the file's)
+  /// Sampled seed sizes scaled (experiment/SeedScale.hpp); in the keys only when set.
+  experiment::SeedScale seed_scale;
   /// "At rest" [m/s]: the kinetic-energy speed sqrt(2 E_kin / M) (rotation
   /// included) below this after the last seed was generated; the repose
   /// test's criterion and value.
