@@ -85,6 +85,41 @@ double studentTQuantile(double prob, double dof) {
   return prob > 0.5 ? t : -t;
 }
 
+double chiSquareUpperTail(double x, double dof) {
+  if (!(dof > 0.0) || !std::isfinite(dof) || std::isnan(x))
+    throw std::invalid_argument("chiSquareUpperTail: dof must be finite and > 0, x a number");
+  if (x <= 0.0) return 1.0;
+  if (std::isinf(x)) return 0.0;
+  const double a = 0.5 * dof, z = 0.5 * x;
+  const double log_pre = a * std::log(z) - z - std::lgamma(a);  // z^a e^-z / Gamma(a)
+  if (z < a + 1.0) {
+    // P(a, z) = z^a e^-z / Gamma(a + 1) * sum_n z^n / ((a + 1) ... (a + n))
+    double term = 1.0 / a, sum = term;
+    for (int n = 1; n < 10000; ++n) {
+      term *= z / (a + n);
+      sum += term;
+      if (std::fabs(term) < 1e-16 * std::fabs(sum)) break;
+    }
+    return std::clamp(1.0 - sum * std::exp(log_pre), 0.0, 1.0);
+  }
+  // Q(a, z) = z^a e^-z / Gamma(a) * 1 / (z + 1 - a - 1 (1 - a) / (z + 3 - a - ...)), modified Lentz.
+  const double tiny = 1e-300;
+  double b = z + 1.0 - a, c = 1.0 / tiny, d = 1.0 / b, h = d;
+  for (int n = 1; n < 10000; ++n) {
+    const double an = -n * (n - a);
+    b += 2.0;
+    d = an * d + b;
+    if (std::fabs(d) < tiny) d = tiny;
+    c = b + an / c;
+    if (std::fabs(c) < tiny) c = tiny;
+    d = 1.0 / d;
+    const double del = d * c;
+    h *= del;
+    if (std::fabs(del - 1.0) < 1e-16) break;
+  }
+  return std::clamp(std::exp(log_pre) * h, 0.0, 1.0);
+}
+
 double welchSatterthwaite(double u1, double dof1, double u2, double dof2) {
   const double a = u1 * u1, b = u2 * u2;
   // A term without uncertainty (u = 0) or with a known sd (dof = inf) adds nothing.

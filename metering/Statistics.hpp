@@ -30,6 +30,14 @@ double studentTQuantile(double prob, double dof);
 /// nu = u^4 / (u1^4 / dof1 + u2^4 / dof2). +infinity when both terms vanish.
 double welchSatterthwaite(double u1, double dof1, double u2, double dof2);
 
+/// Upper tail P(X >= x) of the chi-square distribution with `dof` > 0
+/// degrees of freedom: the regularised upper incomplete gamma function
+/// Q(dof / 2, x / 2), by its power series for x < dof / 2 + 1 and its
+/// continued fraction (modified Lentz) above; 1 for x <= 0.
+/// std::invalid_argument for dof <= 0 or a non-finite argument.
+/// Examples: dof 2: exp(-x / 2); dof 1: erfc(sqrt(x / 2)).
+double chiSquareUpperTail(double x, double dof);
+
 /// One-sample test of a mean against zero: the sample's mean, sd (n - 1),
 /// standard error and, with two or more values that are not all equal, t,
 /// its degrees of freedom, the two-sided p and whether p < alpha (identical

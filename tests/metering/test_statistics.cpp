@@ -95,3 +95,19 @@ TEST(Statistics, WelchSatterthwaiteDegreesOfFreedom) {
   EXPECT_TRUE(std::isinf(welchSatterthwaite(0.3, inf, 0.0, 3)));
   EXPECT_TRUE(std::isinf(welchSatterthwaite(0.0, 4, 0.0, 3)));
 }
+
+TEST(Statistics, ChiSquareUpperTailMatchesClosedFormsAndTables) {
+  using seeddem::metering::chiSquareUpperTail;
+  for (double x : {0.01, 0.5, 1.0, 2.0, 3.84, 7.5, 20.0, 60.0}) {
+    EXPECT_NEAR(chiSquareUpperTail(x, 2.0), std::exp(-x / 2.0), 1e-13) << x;          // dof 2
+    EXPECT_NEAR(chiSquareUpperTail(x, 1.0), std::erfc(std::sqrt(x / 2.0)), 1e-12) << x;  // dof 1
+    // dof 4: e^{-x/2} (1 + x/2)
+    EXPECT_NEAR(chiSquareUpperTail(x, 4.0), std::exp(-x / 2.0) * (1.0 + x / 2.0), 1e-12) << x;
+  }
+  // Table values (95 % points): 3.841 (1), 5.991 (2), 11.070 (5), 18.307 (10).
+  EXPECT_NEAR(chiSquareUpperTail(3.841459, 1.0), 0.05, 1e-6);
+  EXPECT_NEAR(chiSquareUpperTail(11.070498, 5.0), 0.05, 1e-6);
+  EXPECT_NEAR(chiSquareUpperTail(18.307038, 10.0), 0.05, 1e-6);
+  EXPECT_EQ(chiSquareUpperTail(0.0, 3.0), 1.0);
+  EXPECT_THROW((void)chiSquareUpperTail(1.0, 0.0), std::invalid_argument);
+}
