@@ -1,4 +1,5 @@
-// seeddem seedbox [--device F] [--params F] [--seeds N] [--mix H:P:S] [--seed K] ...
+// seeddem seedbox [--device F] [--params F] [--seeds N] [--mix H:P:S] [--seed K] ... [-o F.h5]
+//                 [--checkpoint F [--checkpoint-every S]] [--resume F] [--stop-at T] [--wall-limit S]
 #include "metering/app/Commands.hpp"
 #include "metering/experiment/RunRecord.hpp"
 #include "metering/seedbox/SeedboxTest.hpp"
@@ -35,6 +36,14 @@ Subcommand addSeedboxCommand(CLI::App& parent) {
   s->add_option("-t,--threads", o->cfg.threads, "OpenMP threads (0 = all cores)");
   s->add_option("--json", o->json, "write the run record (JSON)");
   s->add_option("--png", o->png, "write the side view with L1 and L2 (PNG)");
+  s->add_option("-o,--output", o->cfg.output, "write the final state and the rest-check series (HDF5, docs/output.md)");
+  s->add_option("--checkpoint", o->cfg.checkpoint, "restart file, rewritten every --checkpoint-every simulated seconds");
+  s->add_option("--checkpoint-every", o->cfg.checkpoint_every, "[s] simulated time between checkpoints")
+      ->capture_default_str();
+  s->add_option("--resume", o->cfg.resume, "continue from this checkpoint (same build and settings; -t may differ)");
+  s->add_option("--stop-at", o->cfg.stop_at, "[s] stop with a checkpoint at this simulated time (exit status 4)");
+  s->add_option("--wall-limit", o->cfg.wall_limit,
+                "[s] stop with a checkpoint after this much wall time (exit status 4)");
   s->add_flag("-q,--quiet", o->cfg.quiet, "no progress output");
   c.run = [o, rpm]() -> int {
     auto& cfg = o->cfg;
@@ -46,13 +55,19 @@ Subcommand addSeedboxCommand(CLI::App& parent) {
     // Check the settings and the outputs before the run; runSeedbox checks
     // the device and parameter files before it simulates anything.
     seedbox::validateSeedboxConfig(cfg);
-    for (const std::string& f : {o->json, o->png})
+    for (const std::string& f : {o->json, o->png, cfg.output, cfg.checkpoint})
       if (!f.empty()) {
         const bool existed = std::filesystem::exists(f);
         if (!std::ofstream(f, std::ios::app)) throw dem::InputError(f + ": cannot write this file");
         if (!existed) std::filesystem::remove(f);
       }
     const auto r = seedbox::runSeedbox(cfg);
+    if (r.stopped) {  // no record, picture or output file: the run is not finished
+      std::printf("seedbox: %s after %ld steps; to continue, run the same command with --resume %s (without "
+                  "--stop-at, or with a later one)\n",
+                  r.stop_message.c_str(), r.steps, cfg.checkpoint.c_str());
+      return 4;
+    }
     std::printf("seedbox: %ld seeds (%ld horse-tooth, %ld prism, %ld spherical), %s at t = %.3f s, %ld steps, %.1f s wall\n",
                 r.seeds, r.seeds_by_shape[0], r.seeds_by_shape[1], r.seeds_by_shape[2],
                 r.settled ? "at rest" : "NOT at rest", r.settled ? r.settle_time : 0.0, r.steps, r.wall_time);
@@ -68,6 +83,7 @@ Subcommand addSeedboxCommand(CLI::App& parent) {
       std::printf("wrote %s\n", o->json.c_str());
     }
     if (!r.png.empty()) std::printf("wrote %s\n", r.png.c_str());
+    if (!cfg.output.empty()) std::printf("wrote %s\n", cfg.output.c_str());
     return r.settled && r.features.ok ? 0 : 3;
   };
   return c;

@@ -1,22 +1,29 @@
 #include "metering/seedbox/SeedboxTest.hpp"
 
+#include "dem/BinaryIO.hpp"
 #include "dem/Inserter.hpp"
 #include "dem/PlaneWall.hpp"
 #include "dem/Random.hpp"
 #include "dem/SeedShapes.hpp"
-#include "metering/ReposeTest.hpp"  // fileDigest, rollingFrictionTable
+#include "metering/ReposeTest.hpp"  // fileDigest, rollingFrictionTable, CheckpointError
 #include "metering/Scenario.hpp"
+#include "metering/SimulationOutput.hpp"
 #include "metering/Version.hpp"
 #include "metering/WallFactory.hpp"
+#include "metering/experiment/Checkpoint.hpp"
 #include "metering/experiment/RestCriterion.hpp"
 #include "metering/experiment/TimeStepProbe.hpp"
 #include "metering/seedbox/SeedboxPicture.hpp"
 
 #include <spdlog/spdlog.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstring>
+#include <fstream>
 #include <numbers>
+#include <type_traits>
 
 namespace seeddem::metering::seedbox {
 
@@ -24,6 +31,9 @@ using dem::InputError;
 using dem::Vec3;
 
 namespace {
+
+/// First string of a seed-box restart file (--checkpoint).
+const std::string kCheckpointMagic = "seeddem seedbox checkpoint 1";
 
 std::filesystem::path sourcePath(const char* rel) { return std::filesystem::path(SEEDDEM_SOURCE_DIR) / rel; }
 std::filesystem::path devicePath(const SeedboxConfig& c) {
@@ -75,6 +85,14 @@ void validateSeedboxConfig(const SeedboxConfig& cfg) {
     throw InputError("seedbox: generating " + std::to_string(cfg.seeds) + " seeds at " + std::to_string(cfg.rate) +
                      " seeds/s takes longer than --time-limit " + std::to_string(cfg.time_limit) + " s");
   if (cfg.plate_rpm && !std::isfinite(*cfg.plate_rpm)) throw InputError("seedbox: --plate-rpm must be finite");
+  if (!cfg.checkpoint.empty()) positiveFinite(cfg.checkpoint_every, "--checkpoint-every [s]");
+  if ((cfg.stop_at || cfg.wall_limit != 0.0) && cfg.checkpoint.empty())
+    throw InputError("seedbox: stopping early (--stop-at, --wall-limit) needs --checkpoint FILE to continue from");
+  if (cfg.stop_at) positiveFinite(*cfg.stop_at, "--stop-at [s]");
+  if (std::filesystem::path(cfg.output).extension() == ".xmf")
+    throw InputError("seedbox: -o " + cfg.output + ": name the .h5 file (its .xmf companion is written next to it)");
+  if (!(cfg.wall_limit >= 0.0) || !std::isfinite(cfg.wall_limit))
+    throw InputError("seedbox: --wall-limit must be >= 0 s");
   double total = 0.0;
   for (double w : cfg.mix) {
     if (!(w >= 0.0) || !std::isfinite(w)) throw InputError("seedbox: mix weights must be >= 0");
@@ -191,9 +209,97 @@ SeedboxResult runSeedbox(const SeedboxConfig& cfg) {
   const double min_settle = std::sqrt(2.0 * std::max(0.0, fall) / 9.81);
   const long sample_every = std::max(1L, std::lround(cfg.sample_interval / res.time_step));
   const long max_steps = static_cast<long>(std::ceil(cfg.time_limit / res.time_step));
-  auto last_log = std::chrono::steady_clock::now();
   bool filled = false;
-  for (long k = 0; k < max_steps; ++k) {
+
+  // Restart files (experiment/Checkpoint.hpp): the loop's own state (every
+  // variable above that the loop changes), the rest-check series and the
+  // solver's state (Simulation::saveState). The seeds' shapes, sizes and
+  // templates are rebuilt from the random seed above, as in the first part.
+  double wall_before = 0.0;  // [s] wall time of the run before a resume
+  long steps_at_start = 0;   // for the progress rate
+  double next_checkpoint = cfg.checkpoint_every;
+  static_assert(sizeof(bool) == 1);
+  auto loopState = [&](auto&& f) {
+    f(filled);
+    f(next);
+    f(last_insert);
+    f(place_rng);
+    f(next_checkpoint);
+    f(res.fill_end);
+  };
+  auto seriesVectors = [&](auto&& f) {
+    f(res.series_time);
+    f(res.series_energy_speed);
+  };
+  const std::string run_key =
+      cfg.checkpoint.empty() && cfg.resume.empty() ? std::string() : seedboxRunKey(cfg).dump();
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count(); };
+  auto writeCheckpoint = [&] {
+    experiment::writeCheckpoint(cfg.checkpoint, kCheckpointMagic, run_key, wall_before + elapsed(),
+                                [&](std::ostream& o) {
+                                  loopState([&](const auto& v) { dem::bin::put(o, v); });
+                                  seriesVectors([&](const auto& v) { dem::bin::putVec(o, v); });
+                                  sim.saveState(o);
+                                });
+  };
+  if (!cfg.resume.empty()) {
+    std::ifstream in(cfg.resume, std::ios::binary);
+    if (!in) throw CheckpointError(cfg.resume + ": cannot read the checkpoint: " + std::strerror(errno));
+    try {
+      wall_before = experiment::readCheckpointHeader(in, kCheckpointMagic, "seed-box", run_key);
+      loopState([&](auto& v) {
+        if constexpr (std::is_same_v<std::decay_t<decltype(v)>, bool>) {  // a byte that must be 0 or 1
+          std::uint8_t byte = 0;
+          dem::bin::get(in, byte, "the loop state");
+          if (byte > 1) throw InputError("damaged loop state");
+          v = byte != 0;
+        } else {
+          dem::bin::get(in, v, "the loop state");
+        }
+      });
+      const auto max_samples = static_cast<std::uint64_t>(max_steps / sample_every) + 16;
+      seriesVectors([&](auto& v) { dem::bin::getVec(in, v, "the time series", max_samples); });
+      if (res.series_time.size() != res.series_energy_speed.size()) throw InputError("damaged time series");
+      if (next > templates.size()) throw InputError("more seeds generated than the run has");
+      // The seeds generated so far, in generation order (their state is overwritten next).
+      for (size_t b = 0; b < next; ++b) {
+        dem::BodyInit bi;
+        bi.template_id = templates[b];
+        bi.material = materials[b];
+        sim.addBody(bi);
+      }
+      sim.loadState(in);
+      if (in.peek() != std::char_traits<char>::eof()) throw InputError("damaged: bytes after the solver state");
+    } catch (const InputError& e) {  // includes the solver's loadState checks
+      throw CheckpointError(cfg.resume + ": " + e.what());
+    }
+    steps_at_start = sim.stepCount();
+    if (!cfg.quiet)
+      spdlog::info("seedbox: resumed from {} at t = {:.3f} s ({} steps, {} of {} seeds)", cfg.resume, sim.time(),
+                   sim.stepCount(), next, templates.size());
+  }
+
+  // Progress: an estimate of the wall time left. Before the run can end (the
+  // fill and the fall of the last seed) a lower bound; after it, the time for
+  // v_E to fall to the rest speed at its decay rate over the last 0.05 s.
+  const double fill_time = static_cast<double>(templates.size() - 1) / cfg.rate;  // [s] the last seed is due
+  auto remaining = [&](double t, double v_e, double steps_per_s) -> std::string {
+    const double wall_per_s = 1.0 / (res.time_step * steps_per_s);  // [s wall per s simulated]
+    const double earliest = (filled ? res.fill_end : std::max(t, fill_time)) + min_settle;
+    if (t < earliest)
+      return fmt::format("at least {:.0f} s left (rest checked from t = {:.2f} s)", (earliest - t) * wall_per_s,
+                         earliest);
+    const auto back = static_cast<size_t>(std::max(1L, std::lround(0.05 / cfg.sample_interval)));
+    const size_t n = res.series_time.size();
+    if (n <= back) return "time left unknown";
+    const double t0 = res.series_time[n - 1 - back], v0 = res.series_energy_speed[n - 1 - back];
+    if (!(v_e < v0) || !(v_e > 0.0)) return "time left unknown (v_E not falling)";
+    const double t_rest = t + std::log(v_e / cfg.rest_speed) * (t - t0) / std::log(v0 / v_e);
+    return fmt::format("about {:.0f} s left (v_E trend: at rest near t = {:.2f} s)",
+                       (std::min(t_rest, cfg.time_limit) - t) * wall_per_s, t_rest);
+  };
+  auto last_log = std::chrono::steady_clock::now();
+  for (long k = sim.stepCount(); k < max_steps; ++k) {
     if (!filled && (k % 8) == 0) {
       insertDue();
       if (next == templates.size()) {
@@ -220,11 +326,29 @@ SeedboxResult runSeedbox(const SeedboxConfig& cfg) {
     }
     if (!cfg.quiet && std::chrono::steady_clock::now() - last_log > std::chrono::seconds(10)) {
       last_log = std::chrono::steady_clock::now();
-      const double wall = std::chrono::duration<double>(last_log - t_start).count();
-      const double rate = static_cast<double>(sim.stepCount()) / wall;
-      spdlog::info("seedbox: t = {:.3f} s, {} of {} seeds, v_E {:.2e} m/s, {:.0f} steps/s", t, next, templates.size(),
-                   v_e, rate);
+      const double rate = static_cast<double>(sim.stepCount() - steps_at_start) / elapsed();
+      spdlog::info("seedbox: t = {:.3f} s, {} of {} seeds, v_E {:.2e} m/s (rest below {:.1e}), {:.0f} steps/s, {}", t,
+                   next, templates.size(), v_e, cfg.rest_speed, rate, remaining(t, v_e, rate));
     }
+    if (!cfg.checkpoint.empty()) {
+      const bool stop = (cfg.stop_at && t >= *cfg.stop_at) || (cfg.wall_limit > 0.0 && elapsed() >= cfg.wall_limit);
+      if (stop || t >= next_checkpoint) {
+        while (next_checkpoint <= t) next_checkpoint += cfg.checkpoint_every;
+        writeCheckpoint();
+      }
+      if (stop) {
+        res.stopped = true;
+        break;
+      }
+    }
+  }
+  if (res.stopped) {
+    res.steps = sim.stepCount();
+    res.seeds = static_cast<long>(next);
+    res.wall_time = wall_before + elapsed();
+    res.stop_message = fmt::format("stopped at t = {:.3f} s with a checkpoint in {}", sim.time(), cfg.checkpoint);
+    if (!cfg.quiet) spdlog::info("seedbox: {}", res.stop_message);
+    return res;
   }
   res.steps = sim.stepCount();
   res.seeds = static_cast<long>(next);
@@ -262,7 +386,38 @@ SeedboxResult runSeedbox(const SeedboxConfig& cfg) {
     writeSeedboxPicture(cfg.png, dev, all_x, all_r, sphere_shape, res.features);
     res.png = cfg.png;
   }
-  res.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  if (!cfg.output.empty()) {
+    {
+      std::vector<dem::ContactRecord> contacts;
+      auto w = openTrajectory(cfg.output, sim);
+      w->setAttribute("test", "seedbox");
+      w->setAttribute("seed", static_cast<long long>(cfg.seed));
+      w->setAttribute("seeds", static_cast<long long>(res.seeds));
+      w->setAttribute("mix", experiment::mixText(cfg.mix));
+      w->setAttribute("time_step_s", res.time_step);
+      w->setAttribute("steps", static_cast<long long>(res.steps));
+      w->setAttribute("settled", static_cast<long long>(res.settled ? 1 : 0));
+      w->setAttribute("settle_time_s", res.settle_time);
+      w->setAttribute("fill_end_s", res.fill_end);
+      w->setAttribute("rest_speed_m_s", cfg.rest_speed);
+      w->setAttribute("features_version", std::string(kFeatureVersion));
+      if (res.features.ok) {
+        w->setAttribute("L1_mm", res.features.L1_mm);
+        w->setAttribute("L2_mm", res.features.L2_mm);
+        w->setAttribute("surface_angle_deg", res.features.surface_angle_deg);
+      }
+      writeState(*w, sim, true, contacts);
+      w->close();
+    }
+    std::vector<int> body_shape(shape_index.begin(), shape_index.begin() + static_cast<std::ptrdiff_t>(B.size()));
+    appendDatasets(cfg.output, "/series",
+                   {{"time", res.series_time, "s", "simulated time of each rest check"},
+                    {"energy_speed", res.series_energy_speed, "m/s",
+                     "kinetic-energy speed sqrt(2 E_kin / M), translation and rotation (the rest criterion)"}});
+    appendDatasets(cfg.output, "/seedbox",
+                   {{"shape", body_shape, "1", "seed shape per body: 0 horse-tooth, 1 prism, 2 spherical"}});
+  }
+  res.wall_time = wall_before + elapsed();
   return res;
 }
 

@@ -43,16 +43,39 @@ struct SeedboxConfig {
   int threads = 0;
   FeatureSettings features;
   std::string png;                ///< side-view picture with L1 / L2 (empty: none)
+  /// HDF5 file ("-o"): the final state (metering/SimulationOutput.hpp) and
+  /// the rest-check series in /series (docs/output.md); empty: none.
+  std::string output;
+  /// Restart file ("--checkpoint"), rewritten every `checkpoint_every` of
+  /// simulated time at a rest-check sample, atomically (experiment/Checkpoint.hpp);
+  /// empty: none. Not part of the run: results do not depend on it.
+  std::string checkpoint;
+  double checkpoint_every = 0.5;  ///< [s] simulated
+  /// Continue from this restart file ("--resume"): written by the same build
+  /// for the same run (seedboxRunKey; the thread count may differ). The run
+  /// then ends bitwise as the uninterrupted one; its wall time adds the
+  /// time spent before the stop.
+  std::string resume;
+  /// Stop with a checkpoint (needs `checkpoint`) at the first sample at or
+  /// after this simulated time [s], or once this much wall time [s] has
+  /// passed in this process (0: none). The result is then `stopped`: no
+  /// features, no picture, no output file; continue with `resume`.
+  std::optional<double> stop_at;
+  double wall_limit = 0.0;
   bool quiet = false;
 };
 
 struct SeedboxResult {
   bool settled = false;
+  /// Stopped by SeedboxConfig::stop_at or wall_limit with a checkpoint
+  /// written: not finished (no features); continue with SeedboxConfig::resume.
+  bool stopped = false;
+  std::string stop_message;       ///< "stopped at t = ... s with a checkpoint in ..."
   double settle_time = 0.0;       ///< [s] when the rest criterion was met
   double fill_end = 0.0;          ///< [s] when the last seed was generated
   long steps = 0;
   double time_step = 0.0;
-  double wall_time = 0.0;         ///< [s]
+  double wall_time = 0.0;         ///< [s], summed over the parts of a resumed run
   long seeds = 0;
   long seeds_by_shape[3] = {0, 0, 0};
   long seeds_outside = 0;         ///< centre outside the chamber (escaped the box) at the end
@@ -66,6 +89,10 @@ struct SeedboxResult {
 /// Checks the settings and the input files (InputError naming the option or the file and key).
 void validateSeedboxConfig(const SeedboxConfig& cfg);
 
+/// Runs one drop. Throws dem::InputError for bad settings or files, and
+/// metering::CheckpointError (metering/ReposeTest.hpp, an InputError) for a
+/// `resume` file that cannot be continued from (unreadable, not a seed-box
+/// checkpoint, damaged, another build or another run's key), before any step.
 SeedboxResult runSeedbox(const SeedboxConfig& cfg);
 
 /// The run's identity: every setting that changes the result and the input

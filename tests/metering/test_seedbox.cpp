@@ -2,8 +2,11 @@
 // commands in docs/seedbox.md): the feature extractor on arrangements whose
 // L1 / L2 are known by construction, a stray seed that must not move them,
 // a deterministic drop across thread counts with every seed kept in the box,
-// bad device files and mix strings refused naming the file and key, and run
-// records that are complete or refused.
+// bad device files and mix strings refused naming the file and key, run
+// records that are complete or refused, a drop stopped twice with checkpoints
+// and resumed (other thread counts) that ends bitwise as the uninterrupted
+// one, with its HDF5 output, and resumes that are refused.
+#include "metering/ReposeTest.hpp"  // CheckpointError
 #include "metering/experiment/RunRecord.hpp"
 #include "metering/experiment/SeedMix.hpp"
 #include "metering/seedbox/Compare.hpp"
@@ -12,6 +15,7 @@
 #include "metering/seedbox/SeedboxTest.hpp"
 #include "dem/Types.hpp"
 
+#include <H5Cpp.h>
 #include <gtest/gtest.h>
 
 #include <unistd.h>
@@ -86,6 +90,26 @@ seedbox::SeedboxConfig smallDrop(int threads) {
   return c;
 }
 
+/// smallDrop(1) run once, uninterrupted, for every test that compares with it.
+const seedbox::SeedboxResult& smallDropReference() {
+  static const seedbox::SeedboxResult r = seedbox::runSeedbox(smallDrop(1));
+  return r;
+}
+
+std::string stringAttribute(const H5::H5File& f, const char* name) {
+  const H5::Attribute a = f.openAttribute(name);
+  std::string v;
+  a.read(a.getStrType(), v);
+  return v;
+}
+
+std::vector<hsize_t> datasetShape(const H5::H5File& f, const char* path) {
+  const H5::DataSpace sp = f.openDataSet(path).getSpace();
+  std::vector<hsize_t> dims(static_cast<size_t>(sp.getSimpleExtentNdims()));
+  sp.getSimpleExtentDims(dims.data());
+  return dims;
+}
+
 }  // namespace
 
 TEST(SeedboxFeatures, KnownSurfaceGivesL1AndL2WithinHalfAMillimetre) {
@@ -141,7 +165,7 @@ TEST(SeedboxFeatures, AStraySeedOnTopDoesNotMoveThem) {
 }
 
 TEST(Seedbox, SmallDropIsDeterministicAcrossThreadsAndKeepsEverySeedInTheBox) {
-  const auto a = seedbox::runSeedbox(smallDrop(1));
+  const auto& a = smallDropReference();
   const auto b = seedbox::runSeedbox(smallDrop(2));
   EXPECT_TRUE(a.settled);
   EXPECT_EQ(a.seeds, 60);
@@ -294,5 +318,131 @@ TEST(Seedbox, CompareGivesTableFourRowsWithWelchTests) {
   nlohmann::json other{{"seed", 9}, {"settled", true}, {"L1_mm", 1.0}, {"L2_mm", 1.0}, {"test_key", "u"}};
   experiment::writeRecord(d / "runs" / "z.json", other, "seedbox");
   EXPECT_THROW(seedbox::compareFeatures(measured, d / "runs"), dem::InputError);
+  fs::remove_all(d);
+}
+
+TEST(Seedbox, ADropStoppedAndResumedEndsBitwiseAsTheUninterruptedOne) {
+  const auto d = tempDir("resume");
+  const auto& ref = smallDropReference();
+  ASSERT_TRUE(ref.settled);
+  // Part 1: stopped in the fill (60 seeds at 2000 / s are generated until t = 0.03 s).
+  auto c1 = smallDrop(1);
+  c1.checkpoint = (d / "fill.ckpt").string();
+  c1.stop_at = 0.015;
+  const auto p1 = seedbox::runSeedbox(c1);
+  ASSERT_TRUE(p1.stopped);
+  EXPECT_FALSE(p1.settled);
+  EXPECT_FALSE(p1.features.ok);
+  EXPECT_GT(p1.seeds, 0);
+  EXPECT_LT(p1.seeds, 60);
+  EXPECT_NE(p1.stop_message.find(c1.checkpoint), std::string::npos) << p1.stop_message;
+  EXPECT_TRUE(fs::exists(c1.checkpoint));
+  EXPECT_FALSE(fs::exists(c1.checkpoint + ".tmp"));
+  // Part 2: continued on 2 threads, checkpoints every 0.05 s into another
+  // file, stopped again halfway between the fill and rest.
+  auto c2 = smallDrop(2);
+  c2.resume = c1.checkpoint;
+  c2.checkpoint = (d / "settle.ckpt").string();
+  c2.checkpoint_every = 0.05;
+  c2.stop_at = ref.fill_end + 0.5 * (ref.settle_time - ref.fill_end);
+  const auto p2 = seedbox::runSeedbox(c2);
+  ASSERT_TRUE(p2.stopped);
+  EXPECT_EQ(p2.seeds, 60);
+  EXPECT_GT(p2.steps, p1.steps);
+  // Part 3: to the end on 1 thread, with the HDF5 output.
+  auto c3 = smallDrop(1);
+  c3.resume = c2.checkpoint;
+  c3.output = (d / "final.h5").string();
+  const auto r = seedbox::runSeedbox(c3);
+  ASSERT_FALSE(r.stopped);
+  ASSERT_TRUE(r.settled);
+  EXPECT_EQ(r.steps, ref.steps);
+  EXPECT_EQ(r.settle_time, ref.settle_time);
+  EXPECT_EQ(r.fill_end, ref.fill_end);
+  EXPECT_EQ(r.seeds, ref.seeds);
+  for (int s = 0; s < 3; ++s) EXPECT_EQ(r.seeds_by_shape[s], ref.seeds_by_shape[s]);
+  ASSERT_TRUE(r.features.ok) << r.features.error;
+  EXPECT_EQ(r.features.L1_mm, ref.features.L1_mm);  // bitwise
+  EXPECT_EQ(r.features.L2_mm, ref.features.L2_mm);
+  EXPECT_EQ(r.series_time, ref.series_time);
+  EXPECT_EQ(r.series_energy_speed, ref.series_energy_speed);
+  ASSERT_EQ(r.final_bodies.size(), ref.final_bodies.size());
+  for (size_t k = 0; k < r.final_bodies.size(); ++k) EXPECT_EQ(r.final_bodies[k], ref.final_bodies[k]) << k;
+  EXPECT_GE(r.wall_time, p2.wall_time);  // summed over the parts
+
+  // -o: one frame of the final state, the rest-check series and the shapes.
+  H5::H5File f(c3.output, H5F_ACC_RDONLY);
+  EXPECT_EQ(stringAttribute(f, "format"), "seeddem-trajectory");
+  EXPECT_EQ(stringAttribute(f, "test"), "seedbox");
+  EXPECT_EQ(datasetShape(f, "/time"), (std::vector<hsize_t>{1}));
+  EXPECT_EQ(datasetShape(f, "/bodies/position"), (std::vector<hsize_t>{1, 60, 3}));
+  EXPECT_EQ(datasetShape(f, "/series/time"), (std::vector<hsize_t>{ref.series_time.size()}));
+  EXPECT_EQ(datasetShape(f, "/series/energy_speed"), (std::vector<hsize_t>{ref.series_time.size()}));
+  EXPECT_EQ(datasetShape(f, "/seedbox/shape"), (std::vector<hsize_t>{60}));
+  std::vector<double> pos(60 * 3), speed(ref.series_time.size());
+  f.openDataSet("/bodies/position").read(pos.data(), H5::PredType::NATIVE_DOUBLE);
+  for (size_t b = 0; b < 60; ++b)
+    for (size_t i = 0; i < 3; ++i) EXPECT_EQ(pos[3 * b + i], ref.final_bodies[b][i]) << b;
+  f.openDataSet("/series/energy_speed").read(speed.data(), H5::PredType::NATIVE_DOUBLE);
+  EXPECT_EQ(speed, ref.series_energy_speed);
+  std::vector<int> shape(60);
+  f.openDataSet("/seedbox/shape").read(shape.data(), H5::PredType::NATIVE_INT);
+  for (size_t b = 0; b < 60; ++b) EXPECT_EQ(shape[b], static_cast<int>(ref.final_bodies[b][3])) << b;
+  double l1 = 0.0;
+  f.openAttribute("L1_mm").read(H5::PredType::NATIVE_DOUBLE, &l1);
+  EXPECT_EQ(l1, ref.features.L1_mm);
+  f.close();
+  fs::remove_all(d);
+}
+
+TEST(Seedbox, AResumeOfAnotherRunOrADamagedCheckpointIsRefusedNamingTheFile) {
+  const auto d = tempDir("refused");
+  auto c = smallDrop(1);
+  c.checkpoint = (d / "a.ckpt").string();
+  c.stop_at = 0.002;
+  ASSERT_TRUE(seedbox::runSeedbox(c).stopped);
+  auto refused = [&](seedbox::SeedboxConfig r, const std::string& file, const std::string& what) {
+    r.resume = file;
+    try {
+      seedbox::runSeedbox(r);
+      ADD_FAILURE() << "accepted: " << what;
+    } catch (const CheckpointError& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find(file), std::string::npos) << msg;
+      EXPECT_NE(msg.find(what), std::string::npos) << msg;
+    }
+  };
+  auto other_seed = smallDrop(1);
+  other_seed.seed = 4;
+  refused(other_seed, c.checkpoint, "other settings (seed)");
+  auto other_rate = smallDrop(2);
+  other_rate.rate = 1000.0;
+  refused(other_rate, c.checkpoint, "(rate)");
+  // Truncated, and not a checkpoint at all.
+  const std::string bytes = readText(c.checkpoint);
+  std::ofstream(d / "cut.ckpt", std::ios::binary) << bytes.substr(0, bytes.size() / 2);
+  refused(smallDrop(1), (d / "cut.ckpt").string(), "file ends in");
+  std::ofstream(d / "text.ckpt") << "not a checkpoint at all, only text";
+  refused(smallDrop(1), (d / "text.ckpt").string(), "the header");
+  refused(smallDrop(1), (d / "missing.ckpt").string(), "cannot read");
+  // Stopping needs a checkpoint to continue from.
+  auto no_file = smallDrop(1);
+  no_file.stop_at = 0.01;
+  EXPECT_THROW(seedbox::validateSeedboxConfig(no_file), dem::InputError);
+
+  // The command line: stopped -> exit status 4, a checkpoint and no record;
+  // a resume with another seed -> exit status 2 naming the file and the key.
+  const std::string exe = SEEDDEM_SEEDDEM_EXE;
+  const std::string base = exe + " seedbox --seeds 60 --stiffness-scale 0.05 -t 1 -q --json " + (d / "r.json").string();
+  const std::string ckpt = (d / "cli.ckpt").string(), err = (d / "err.txt").string();
+  const std::string stop = base + " --seed 3 --checkpoint " + ckpt + " --stop-at 0.002 >/dev/null";
+  EXPECT_EQ(WEXITSTATUS(std::system(stop.c_str())), 4);
+  EXPECT_TRUE(fs::exists(ckpt));
+  EXPECT_FALSE(fs::exists(d / "r.json"));
+  EXPECT_EQ(WEXITSTATUS(std::system((base + " --seed 4 --resume " + ckpt + " 2>" + err + " >/dev/null").c_str())), 2);
+  const std::string msg = readText(err);
+  EXPECT_NE(msg.find(ckpt), std::string::npos) << msg;
+  EXPECT_NE(msg.find("(seed)"), std::string::npos) << msg;
+  EXPECT_FALSE(fs::exists(d / "r.json"));
   fs::remove_all(d);
 }
