@@ -7,7 +7,7 @@ find_package(PNG REQUIRED)
 
 file(GLOB SEEDDEM_METERING_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/experiment/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/seedbox/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/diagnosis/*.cpp)
 list(REMOVE_ITEM SEEDDEM_METERING_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp ${CMAKE_CURRENT_SOURCE_DIR}/bench.cpp)
 add_library(seeddem_metering STATIC ${SEEDDEM_METERING_SOURCES})
 add_library(seeddem::metering ALIAS seeddem_metering)

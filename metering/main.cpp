@@ -271,11 +271,15 @@ int main(int argc, char** argv) {
 
   const metering::app::Subcommand seedbox_cmd = metering::app::addSeedboxCommand(app);
   const metering::app::Subcommand compare_cmd = metering::app::addCompareCommand(app);
+  const metering::app::Subcommand diagnose_cmd = metering::app::addDiagnoseCommand(app);
+  const metering::app::Subcommand synthesize_cmd = metering::app::addSynthesizeCommand(app);
 
   CLI11_PARSE(app, argc, argv);
   try {
     if (seedbox_cmd.selected()) return seedbox_cmd.run();
     if (compare_cmd.selected()) return compare_cmd.run();
+    if (diagnose_cmd.selected()) return diagnose_cmd.run();
+    if (synthesize_cmd.selected()) return synthesize_cmd.run();
     if (*run) {
       const metering::Scenario s = metering::loadScenario(scenario_file);
       metering::RunOptions opt;

@@ -19,5 +19,9 @@ struct Subcommand {
 Subcommand addSeedboxCommand(CLI::App& parent);
 /// `seeddem compare features`: simulated against measured feature sizes (docs/seedbox.md).
 Subcommand addCompareCommand(CLI::App& parent);
+/// `seeddem diagnose`: what the model misses in measured data and why (docs/diagnosis.md).
+Subcommand addDiagnoseCommand(CLI::App& parent);
+/// `seeddem synthesize`: measured data with hidden effects, for tests (docs/diagnosis.md).
+Subcommand addSynthesizeCommand(CLI::App& parent);
 
 }  // namespace seeddem::metering::app
