@@ -143,6 +143,7 @@ struct Point {
   std::vector<std::vector<double>> y;           // [j][r]
   std::vector<std::map<std::string, std::vector<double>>> lab;  // [e][name][r]
   std::vector<std::string> errors;
+  std::vector<std::string> why;                 // [j] why a run gave no value (the first)
 };
 
 class Evaluator {
@@ -164,6 +165,7 @@ class Evaluator {
     Point p;
     const size_t R = static_cast<size_t>(opt_.replicates);
     p.y.assign(obs_.size(), std::vector<double>(R, kNaN));
+    p.why.assign(obs_.size(), std::string());
     p.lab.resize(d_.experiments.size());
     for (size_t k = 0; k < out.size(); ++k) {
       const size_t e = req[k].experiment, r = k % R;
@@ -171,8 +173,10 @@ class Evaluator {
       if (!out[k].error.empty()) p.errors.push_back(ex.name + ": " + out[k].error);
       std::string why;
       for (size_t j = 0; j < obs_.size(); ++j)
-        if (obs_[j].e == e)
+        if (obs_[j].e == e) {
           if (auto v = observableValue(ex, m, out[k].record, obs_[j].m->name, why)) p.y[j][r] = *v;
+          else if (p.why[j].empty()) p.why[j] = why;
+        }
       for (const auto& name : labObservables(ex.type)) {
         auto& col = p.lab[e][name];
         col.resize(R, kNaN);
@@ -258,6 +262,12 @@ struct LocalModel {
     for (Eigen::Index q = 0; q < p.size(); ++q) p[q] = std::clamp(p[q], lo[q], hi[q]);
     return p;
   }
+  /// Observables that constrain the parameters (a sensitivity and a finite variance).
+  int informative() const {
+    int n = 0;
+    for (Eigen::Index j = 0; j < r.size(); ++j) n += (G.row(j).norm() > 0 && V[j] < 1e299) ? 1 : 0;
+    return n;
+  }
   /// Smallest Welch dof of the observables that carry information.
   double minDof() const {
     double d = kInf;
@@ -325,7 +335,9 @@ Interval profileInterval(const LocalModel& lm, double est, double lo, double hi,
     cmin = std::min(cmin, c[static_cast<size_t>(i)]);
   }
   const double t = tQuantile(0.975, lm.minDof());
-  const double birge = J > 1 ? std::max(1.0, cmin / (J - 1)) : 1.0;
+  (void)J;
+  const double Ji = static_cast<double>(lm.informative());  // rows that constrain p
+  const double birge = Ji > 1 ? std::max(1.0, cmin / (Ji - 1)) : 1.0;
   const double thr = cmin + t * t * birge;
   int i0 = static_cast<int>(std::lround((est - lo) / (hi - lo) * (N - 1)));
   i0 = std::clamp(i0, 0, N - 1);
@@ -468,7 +480,18 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
   if (opt.replicates < 2) throw InputError("diagnose: --replicates must be >= 2 (the scatter of the runs is needed)");
   const auto t0 = std::chrono::steady_clock::now();
   Diagnosis d;
-  const Model base = loadModel(data.params);
+  Model base = loadModel(data.params);
+  // The lift speed the repose experiments use: the base of the lift_speed
+  // candidate (runs and keys unchanged: the override equals each setting).
+  std::optional<double> lift;
+  bool lift_differs = false;
+  for (const auto& e : data.experiments)
+    if (e.type == "repose") {
+      const double v = e.settings["lift_speed"].value_or(ReposeConfig{}.lift_speed);
+      if (lift && *lift != v) lift_differs = true;
+      lift = v;
+    }
+  if (lift && !lift_differs) base.lift_speed = lift;
   d.extended = base;
   Runner runner(data, opt.runs);
   Evaluator ev(data, opt, runner);
@@ -493,7 +516,16 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
   std::vector<Candidate> live;
   for (const auto& c : cands) {
     bool any = false;
-    for (const auto& e : data.experiments) any = any || feels(c, e, base);
+    try {
+      for (const auto& e : data.experiments) any = any || feels(c, e, base);
+    } catch (const InputError& e) {
+      d.skipped.push_back(c.name + ": " + e.what());
+      continue;
+    }
+    if (c.parameter == "procedure.lift_speed" && lift_differs) {
+      d.skipped.push_back(c.name + ": the repose experiments lift at different speeds (one value cannot shift them all)");
+      continue;
+    }
     if (!any) {
       d.skipped.push_back(c.name + ": no experiment of the file depends on it");
       continue;
@@ -513,12 +545,15 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
   d.before = ev.misfit(p0);
   for (size_t j = 0; j < ev.obs().size(); ++j)
     if (stats(p0.y[j]).n < 2)
-      throw InputError("diagnose: fewer than two runs of '" + ev.obs()[j].experiment + "' gave " +
-                       ev.obs()[j].m->name + " with the model as given" +
-                       (p0.errors.empty() ? std::string() : " (" + p0.errors.front() + ")"));
+      throw InputError(fmt::format("{}:{}: experiments[{}].measured.{}: fewer than two runs of '{}' gave this observable "
+                                   "with the model as given ({})",
+                                   data.file.string(), ev.obs()[j].m->line, ev.obs()[j].e, ev.obs()[j].m->name,
+                                   ev.obs()[j].experiment,
+                                   p0.errors.empty() ? p0.why[j] : p0.errors.front()));
   auto finish = [&] {
     d.runs_made = runner.made();
     d.runs_reused = runner.reused();
+    d.runs_reused_other_build = runner.reusedFromOtherBuilds();
     d.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     d.gain.misfit_before = d.before.meanZ2();
     if (!d.cause) {
@@ -526,7 +561,8 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
       d.gain.held_out_before = d.gain.held_out_after = d.gain.misfit_before;
     }
   };
-  if (d.before.missed == 0) {
+  d.before_fit_p = chiSquareUpperTail(d.before.chi2_normal, J);
+  if (d.before.missed == 0 && d.before_fit_p >= opt.alpha) {
     d.verdict = "consistent";
     finish();
     return d;
@@ -605,7 +641,12 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
     }
     const Eigen::VectorXd lo = Eigen::VectorXd::Constant(1, s.c->lo), hi = Eigen::VectorXd::Constant(1, s.c->hi);
     // Points run so far: base, the step, then the estimates.
-    std::vector<std::pair<double, const Point*>> pts{{s.p0, &p0}, {s.p1, &s.pt1}};
+    std::vector<std::pair<double, const Point*>> pts{{s.p0, &p0}};
+    {
+      bool ok = true;  // a screening step whose runs gave no value anchors nothing
+      for (const auto& y : s.pt1.y) ok = ok && stats(y).n >= 2;
+      if (ok) pts.emplace_back(s.p1, &s.pt1);
+    }
     std::vector<Point> runs;
     runs.reserve(kMaxVerifyRuns);  // pts holds pointers into it
     double at = s.est;
@@ -750,7 +791,7 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
         const Eigen::VectorXd w = lm.V.cwiseInverse();
         const Eigen::MatrixXd C = (lm.G.transpose() * w.asDiagonal() * lm.G).completeOrthogonalDecomposition().pseudoInverse();
         const double c2 = lm.chi2(next);
-        const double birge = std::max(1.0, c2 / (J - 2));
+        const double birge = lm.informative() > 2 ? std::max(1.0, c2 / (lm.informative() - 2)) : 1.0;
         const double t = tQuantile(0.975, lm.minDof());
         f.values = {next[0], next[1]};
         f.low.clear();
@@ -789,6 +830,7 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
       best = i;
       break;
     }
+  d.best = best;
   if (!best) {
     d.verdict = "unexplained";
     finish();
@@ -854,7 +896,14 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
     for (size_t q = 0; q < C.parameters.size(); ++q) apply(ext, parseParameter(C.parameters[q]), C.values[q]);
   }
   d.extended = ext;
+  // Verified where the reported value lies: within a quarter of the
+  // interval's half-width of the point run (a discrete choice: always).
   d.gain.verified_by_rerun = true;
+  if (!C.discrete)
+    for (size_t q = 0; q < C.values.size(); ++q) {
+      const double half = 0.5 * (C.high[q] - C.low[q]);
+      if (!(std::fabs(C.values[q] - C.verified_at[q]) <= 0.25 * half)) d.gain.verified_by_rerun = false;
+    }
   d.gain.misfit_after = C.after->meanZ2();
   // Held out: each observable predicted from a fit to the others.
   double hb = 0, ha = 0;
@@ -998,6 +1047,8 @@ nlohmann::json diagnosisJson(const MeasuredData& data, const DiagnoseOptions& op
   for (const auto& c : d.candidates) j["candidates"].push_back(fitJson(c));
   j["cause"] = d.cause ? fitJson(d.candidates[*d.cause]) : nlohmann::json(nullptr);
   if (d.cause) j["misfit_after"] = misfitJson(*d.candidates[*d.cause].after);
+  j["best"] = d.best ? nlohmann::json(d.candidates[*d.best].label()) : nlohmann::json(nullptr);
+  j["fit_p_before"] = num(d.before_fit_p);
   j["tied"] = nlohmann::json::array();
   for (size_t i : d.tied) j["tied"].push_back(d.candidates[i].label());
   if (d.recommendation)
@@ -1014,7 +1065,7 @@ nlohmann::json diagnosisJson(const MeasuredData& data, const DiagnoseOptions& op
                {"held_out_count", d.gain.held_out_count},
                {"verified_by_rerun", d.gain.verified_by_rerun}};
   j["skipped"] = d.skipped;
-  j["runs"] = {{"made", d.runs_made}, {"reused", d.runs_reused}};
+  j["runs"] = {{"made", d.runs_made}, {"reused", d.runs_reused}, {"reused_other_build", d.runs_reused_other_build}};
   j["wall_time_s"] = d.wall_time_s;
   return j;
 }
@@ -1065,7 +1116,7 @@ std::string diagnosisText(const Diagnosis& d) {
   }
   if (!d.tied.empty()) {
     os << ": ";
-    os << d.candidates[0].label();
+    os << d.candidates[*d.best].label();
     for (size_t i : d.tied) os << " or " << d.candidates[i].label();
     os << " explain the data equally";
     if (d.recommendation)
@@ -1073,13 +1124,18 @@ std::string diagnosisText(const Diagnosis& d) {
                         d.recommendation->observable, d.recommendation->experiment, d.recommendation->separation);
   }
   os << fmt::format("\nruns: {} made, {} reused; {:.0f} s\n", d.runs_made, d.runs_reused, d.wall_time_s);
+  if (d.runs_reused_other_build > 0)
+    os << fmt::format("warning: {} reused records were made by another build of seeddem (same run key); use a new "
+                      "--runs-dir if the physics changed\n",
+                      d.runs_reused_other_build);
   return os.str();
 }
 
 // ---------------------------------------------------------------- synthesize
 
 std::string synthesize(const MeasuredData& tmpl, const SynthesizeOptions& opt) {
-  if (opt.replicates < 1) throw InputError("synthesize: --replicates must be >= 1");
+  if (opt.replicates < 2)
+    throw InputError("synthesize: --replicates must be >= 2 (a measured file gives the scatter of its values)");
   Model m = loadModel(tmpl.params);
   for (const auto& [name, v] : opt.effects) applyEffect(m, name, v);
   Runner runner(tmpl, opt.runs);

@@ -13,18 +13,22 @@
 //    (Bonferroni over the J observables);
 //  - a continuous candidate is screened with one step h from the base value:
 //    sensitivities g_j from the paired differences; the weighted least-squares
-//    value is then run, the model re-linearised there (secant through the two
-//    nearest run points) and, if the estimate moved, run once more; the
-//    interval is the set {p : chi2(p) <= chi2_min + q}, q = t(0.975, nu)^2
-//    (inflated by chi2_min / (J - k) when above 1), with each g_j's own
-//    standard error in the variance (a Fieller-type set);
+//    value is then run, the model re-linearised there (secant to the nearest
+//    earlier run point at least half a screening step away) and run again
+//    while the estimate moves (up to 4 runs; a point that gives no value is
+//    replaced by one halfway back); the interval is the set
+//    {p : chi2(p) <= chi2_min + q}, q = t(0.975, nu)^2 (inflated by the
+//    Birge factor chi2_min / (J_informative - k) when above 1), with each
+//    g_j's own standard error in the variance (a Fieller-type set);
 //  - a discrete candidate (a rolling model, the angle's fit band) is run at
 //    each choice;
 //  - pairs of the best screened candidates are tried as a two-parameter
 //    combination;
 //  - score = chi2 of the verified run + k ln J (BIC-like; k parameters);
-//    the cause is the best-scoring candidate that leaves no observable
-//    missed; others within 2 score units that do not nest it make the
+//    a run "explains" the data when no observable is missed and the overall
+//    chi-square test (normal-equivalent z) passes; "consistent" needs the
+//    same of the model as given; the cause is the best-scoring candidate
+//    that explains the data; others within 2 score units that do not nest it make the
 //    verdict "ambiguous" (with the lab observable that best separates them);
 //    none: "unexplained".
 #include "metering/diagnosis/MeasuredData.hpp"
@@ -122,12 +126,15 @@ struct Diagnosis {
   Misfit before;
   std::vector<CandidateFit> candidates;  ///< best score first
   std::optional<size_t> cause;           ///< index into candidates
+  std::optional<size_t> best;            ///< the best candidate that explains the data (also when tied)
+  double before_fit_p = 1;               ///< overall test of the model as given (chi2_normal on J dof)
   std::vector<size_t> tied;              ///< candidates tied with the best (ambiguous)
   std::optional<Recommendation> recommendation;
   Gain gain;
   std::vector<std::string> skipped;      ///< candidates not tried, with the reason
   Model extended;                        ///< the model with the cause applied
   int runs_made = 0, runs_reused = 0;
+  int runs_reused_other_build = 0;       ///< reused records made by another build
   double wall_time_s = 0;
 };
 

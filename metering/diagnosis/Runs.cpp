@@ -2,6 +2,7 @@
 
 #include "dem/Types.hpp"
 #include "metering/ReposeTest.hpp"
+#include "metering/Version.hpp"
 #include "metering/experiment/RunRecord.hpp"
 #include "metering/experiment/SeedMix.hpp"
 #include "metering/io/TomlReader.hpp"
@@ -158,7 +159,9 @@ Runner::~Runner() {
 }
 
 std::filesystem::path Runner::paramsFile(const Model& m) {
-  const std::string text = paramsText(m, "parameter file of a diagnosis run (from " + m.source.string() + ")");
+  // No path in it: the same model reached from another working directory is
+  // the same file, the same key, the same run.
+  const std::string text = paramsText(m, "parameter file of a diagnosis run");
   const auto file = dir_ / "params" / (textDigest(text) + ".toml");
   if (!std::filesystem::exists(file)) {
     (void)parseMaterials(text, m.source.string() + " (as changed)");  // a value the solver refuses: say so now
@@ -205,6 +208,9 @@ std::vector<RunOutcome> Runner::run(const std::vector<RunRequest>& requests) {
       try {
         auto rec = experiment::readRecord(jb.id.file, data_.experiments[jb.experiment].type);
         if (rec.contains("run_key") && rec["run_key"] == jb.id.key) {
+          // The key is the run; a record of another build is still reused
+          // (counted, so that the report can say so).
+          if (rec.value("code_version", std::string()) != codeVersion()) ++other_version_;
           res[j].record = std::move(rec);
           res[j].reused = true;
           continue;

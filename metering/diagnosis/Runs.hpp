@@ -39,7 +39,8 @@ struct RunOptions {
   bool quiet = false;
 };
 
-/// Executes run requests in parallel (one OpenMP thread per run), reusing
+/// Executes run requests in parallel (std::thread workers, each run on one
+/// OpenMP thread), reusing
 /// records found in the runs folder. Counts the runs it made and reused.
 class Runner {
  public:
@@ -59,6 +60,8 @@ class Runner {
 
   int made() const { return made_; }
   int reused() const { return reused_; }
+  /// Reused records written by another build (code_version differs).
+  int reusedFromOtherBuilds() const { return other_version_; }
   double wallTime() const { return wall_; }  ///< [s] summed over the runs made
 
  private:
@@ -66,7 +69,7 @@ class Runner {
   RunOptions opt_;
   std::filesystem::path dir_;
   bool temporary_ = false;
-  int made_ = 0, reused_ = 0;
+  int made_ = 0, reused_ = 0, other_version_ = 0;
   double wall_ = 0.0;
 };
 

@@ -18,6 +18,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -211,7 +212,10 @@ TEST(DiagnosisSlow, FindsAHiddenRollingFriction) {
   ASSERT_EQ(c.label(), kRolling);
   EXPECT_LE(c.low[0], hidden);
   EXPECT_GE(c.high[0], hidden);
-  EXPECT_LT(c.high[0] - c.low[0], 0.5 * 0.8) << "an interval over half the candidate's range [0, 0.8] says little";
+  const auto cat = catalogue(loadModel(kData / "spheres.toml"));
+  const auto it = std::find_if(cat.begin(), cat.end(), [](const Candidate& x) { return x.name == kRolling; });
+  ASSERT_NE(it, cat.end());
+  EXPECT_LT(c.high[0] - c.low[0], 0.5 * (it->hi - it->lo)) << "an interval over half the candidate's range says little";
   EXPECT_LT(d.gain.misfit_after, d.gain.misfit_before);
   EXPECT_LT(d.gain.held_out_after, d.gain.held_out_before);
   EXPECT_TRUE(d.gain.verified_by_rerun);
@@ -250,6 +254,8 @@ TEST(DiagnosisSlow, FindsAHiddenTwoParameterCombination) {
     EXPECT_TRUE(c.names[q] == "size_scale" || c.names[q] == kRolling) << c.names[q];
     EXPECT_LE(c.low[q], h) << c.names[q];
     EXPECT_GE(c.high[q], h) << c.names[q];
+    const double range = c.names[q] == "size_scale" ? 1.25 - 0.8 : 0.6;  // the catalogue's ranges
+    EXPECT_LT(c.high[q] - c.low[q], 0.5 * range) << c.names[q] << ": an interval over half the range says little";
   }
   std::filesystem::remove_all(dir);
 }
@@ -288,6 +294,9 @@ TEST(DiagnosisSlow, AnEffectOutsideTheCatalogueIsUnexplained) {
   std::printf("%s\n", diagnosisText(d).c_str());
   EXPECT_EQ(d.verdict, "unexplained");
   EXPECT_FALSE(d.cause);
+  int verified = 0;
+  for (const auto& c : d.candidates) verified += c.after ? 1 : 0;
+  EXPECT_GE(verified, 1) << "unexplained after trying, not because nothing was run";
   std::filesystem::remove_all(dir);
 }
 
