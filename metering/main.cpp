@@ -126,6 +126,13 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   repose->add_option("--stiffness-scale", rc.stiffness_scale, "multiply the seed shear modulus (reduced-stiffness option)")
       ->capture_default_str();
+  repose->add_option("--size-scale", rc.seed_scale.size,
+                     "multiply every sampled seed size and the sphere diameter (a diagnosis's size_scale)")
+      ->capture_default_str();
+  std::vector<double> thickness_scale;
+  repose->add_option("--thickness-scale", thickness_scale,
+                     "multiply the thickness of horse-tooth, prism, spherical (H P S; a diagnosis's thickness_scale)")
+      ->expected(3);
   repose->add_option("--time-step", rc.time_step, "time step [s] (default: recommended)");
   std::string lift_step = "fill";
   repose->add_option("--lift-step", lift_step,
@@ -319,6 +326,8 @@ int main(int argc, char** argv) {
         if (ec) throw dem::InputError(svg_dir + ": cannot create the figure folder: " + ec.message());
       }
       rc.adaptive_lift_step = lift_step == "adaptive";
+      if (!thickness_scale.empty())
+        std::copy(thickness_scale.begin(), thickness_scale.end(), rc.seed_scale.thickness.begin());
       const auto r = metering::runRepose(rc);
       if (r.stopped) {
         std::printf("%s; to continue, run the same command with --resume %s (without --stop-at, or with a later one)\n",

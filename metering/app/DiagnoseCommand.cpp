@@ -88,10 +88,18 @@ Subcommand addDiagnoseCommand(CLI::App& parent) {
     if (d.cause) {
       const auto& cf = d.candidates[*d.cause];
       std::string note = "seeddem diagnose " + o->measured + ": the model extended by " + cf.label();
-      writeText(o->params_out, diagnosis::paramsText(d.extended, note) +
-                                   (d.extended.seed_scale.isDefault() && !d.extended.lift_speed && !d.extended.angle_band
-                                        ? ""
-                                        : "# the cause is not a parameter-file value: see the report's `cause`\n"));
+      // What no parameter file holds, as the options that apply it.
+      std::string extra;
+      const auto& m = d.extended;
+      if (!m.seed_scale.isDefault())
+        extra += "# seeds scaled: run repose / seedbox with --size-scale " + std::to_string(m.seed_scale.size) +
+                 " --thickness-scale " + std::to_string(m.seed_scale.thickness[0]) + " " +
+                 std::to_string(m.seed_scale.thickness[1]) + " " + std::to_string(m.seed_scale.thickness[2]) + "\n";
+      if (cf.names.size() == 1 && cf.parameters[0] == "procedure.lift_speed")
+        extra += "# the procedure: run repose with --lift-speed " + std::to_string(*m.lift_speed) + "\n";
+      if (cf.parameters[0] == "comparison.angle_band")
+        extra += "# the comparison: measure with --angle-band " + cf.choice + " (repose, summarize)\n";
+      writeText(o->params_out, diagnosis::paramsText(d.extended, note) + extra);
       std::printf("wrote %s\n", o->params_out.c_str());
     }
     if (!o->svg.empty())

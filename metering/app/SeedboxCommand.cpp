@@ -4,9 +4,11 @@
 #include "metering/experiment/RunRecord.hpp"
 #include "metering/seedbox/SeedboxTest.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <vector>
 #include <memory>
 
 namespace seeddem::metering::app {
@@ -16,6 +18,7 @@ Subcommand addSeedboxCommand(CLI::App& parent) {
     seedbox::SeedboxConfig cfg;
     std::string device, params, mix = "43:12:10", json, png;
     double plate_rpm = 0.0;
+    std::vector<double> thickness;  // --thickness-scale H P S
   };
   auto o = std::make_shared<Options>();
   Subcommand c;
@@ -32,6 +35,11 @@ Subcommand addSeedboxCommand(CLI::App& parent) {
       ->capture_default_str();
   auto* rpm = s->add_option("--plate-rpm", o->plate_rpm, "turn the seed plate at this speed (default: still)");
   s->add_option("--stiffness-scale", o->cfg.stiffness_scale, "multiply the seed shear moduli")->capture_default_str();
+  s->add_option("--size-scale", o->cfg.seed_scale.size, "multiply every sampled seed size (a diagnosis's size_scale)")
+      ->capture_default_str();
+  s->add_option("--thickness-scale", o->thickness,
+                "multiply the thickness of horse-tooth, prism, spherical (H P S; a diagnosis's thickness_scale)")
+      ->expected(3);
   s->add_option("--time-limit", o->cfg.time_limit, "simulated time limit [s]")->capture_default_str();
   s->add_option("-t,--threads", o->cfg.threads, "OpenMP threads (0 = all cores)");
   s->add_option("--json", o->json, "write the run record (JSON)");
@@ -50,6 +58,7 @@ Subcommand addSeedboxCommand(CLI::App& parent) {
     cfg.device = o->device;
     cfg.params = o->params;
     cfg.mix = experiment::parseMix(o->mix);
+    if (!o->thickness.empty()) std::copy(o->thickness.begin(), o->thickness.end(), cfg.seed_scale.thickness.begin());
     if (rpm->count() > 0) cfg.plate_rpm = o->plate_rpm;
     cfg.png = o->png;
     // Check the settings and the outputs before the run; runSeedbox checks
