@@ -326,7 +326,7 @@ struct Interval {
 };
 
 /// {p in [lo, hi] : chi2(p) <= chi2_min + q} around the estimate (one parameter).
-Interval profileInterval(const LocalModel& lm, double est, double lo, double hi, double J) {
+Interval profileInterval(const LocalModel& lm, double est, double lo, double hi) {
   const int N = 4001;
   std::vector<double> c(N);
   double cmin = lm.chi2(Eigen::VectorXd::Constant(1, est));
@@ -335,7 +335,6 @@ Interval profileInterval(const LocalModel& lm, double est, double lo, double hi,
     cmin = std::min(cmin, c[static_cast<size_t>(i)]);
   }
   const double t = tQuantile(0.975, lm.minDof());
-  (void)J;
   const double Ji = static_cast<double>(lm.informative());  // rows that constrain p
   const double birge = Ji > 1 ? std::max(1.0, cmin / (Ji - 1)) : 1.0;
   const double thr = cmin + t * t * birge;
@@ -630,7 +629,7 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
     if (i >= verify || !(s.chi2_lin < d.before.chi2)) {
       f.score = s.chi2_lin + std::log(J);  // linear prediction only
       f.note = i >= verify ? "screened only (not among the best three)" : "no gain predicted";
-      const Interval iv = profileInterval(s.lm, s.est, s.c->lo, s.c->hi, J);
+      const Interval iv = profileInterval(s.lm, s.est, s.c->lo, s.c->hi);
       f.low = {iv.low};
       f.high = {iv.high};
       f.low_bounded = {iv.low_bounded};
@@ -696,7 +695,7 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
       f.verified_at = {at};
       f.after = ev.misfit(cur);
       const double next = lm.solve(lo, hi)[0];
-      const Interval iv = profileInterval(lm, next, s.c->lo, s.c->hi, J);
+      const Interval iv = profileInterval(lm, next, s.c->lo, s.c->hi);
       f.values = {next};
       f.low = {iv.low};
       f.high = {iv.high};
@@ -781,8 +780,7 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
           f.low_bounded = f.high_bounded = {false, false};
           break;
         }
-        // Re-anchor at the run point with the screening sensitivities (a Broyden-free Newton step).
-        const LocalModel screen = lm;
+        // Re-anchor at the run point, keeping the screening sensitivities (a Newton step, no Broyden update).
         lm.anchor = at;
         fillResiduals(lm, ev, cur);
         f.verified_at = {at[0], at[1]};
@@ -807,7 +805,6 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
           f.high_bounded.push_back(next[q] + half < hi[q]);
           moved = moved || std::fabs(next[q] - at[q]) > 0.25 * half;
         }
-        (void)screen;
         judge(f, 2, opt.alpha);
         if ((!moved && (f.explains || iter >= 1)) || iter == kMaxVerifyRuns - 1 || (next - at).norm() == 0.0) break;
         at = next;
