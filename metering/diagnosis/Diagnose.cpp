@@ -581,9 +581,21 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
   for (const auto& c : live) {
     const Parameter p = parseParameter(c.parameter);
     if (c.discrete) {
-      const std::string now = choice(base, p);
+      // The choice the runs already make: for the angle band, that of every
+      // repose experiment (an experiment may set its own); a choice equal to
+      // it for all of them changes nothing.
+      std::set<std::string> now{choice(base, p)};
+      if (p.target == Target::AngleBand) {
+        now.clear();
+        for (const auto& e : data.experiments)
+          if (e.type == "repose")
+            now.insert(e.settings.contains("angle_band")
+                           ? fmt::format("{:g}:{:g}", 100.0 * parseAngleBand(e.settings["angle_band"].value_or(std::string())).first,
+                                         100.0 * parseAngleBand(e.settings["angle_band"].value_or(std::string())).second)
+                           : choice(base, p));
+      }
       for (const auto& ch : c.choices) {
-        if (ch == now) continue;
+        if (now.size() == 1 && *now.begin() == ch) continue;
         Model m = base;
         apply(m, p, ch);
         Point pt = ev.evaluate(m, c.name + "=" + ch);
