@@ -260,6 +260,25 @@ TEST(DiagnosisSlow, FindsAHiddenTwoParameterCombination) {
   std::filesystem::remove_all(dir);
 }
 
+// A hidden procedure of the comparison, not of the physics: the lab fitted
+// the lower half of the silhouette (10-50 % of the pile's height, drawn by
+// the test from the catalogue's bands other than the default). Found from the
+// stored silhouettes of the base runs, without new runs for the band.
+TEST(DiagnosisSlow, FindsAHiddenAngleBand) {
+  const auto dir = tempDir("band");
+  const std::vector<std::string> bands{"10:50", "0:100"};
+  std::mt19937_64 g(21006);
+  const std::string hidden = bands[std::uniform_int_distribution<size_t>(0, bands.size() - 1)(g)];
+  const auto data = synth(kData / "small_piles.toml", {{"angle_band", hidden}}, dir);
+  const auto d = diagnose(data, options(dir, {"angle_band", "seed_seed_friction"}));
+  std::printf("%s\nhidden angle_band = %s\n", diagnosisText(d).c_str(), hidden.c_str());
+  ASSERT_EQ(d.verdict, "explained");
+  const auto& c = d.candidates[*d.cause];
+  ASSERT_EQ(c.label(), "angle_band");
+  EXPECT_EQ(c.choice, hidden);
+  std::filesystem::remove_all(dir);
+}
+
 // No effect: nothing missed, no cause.
 TEST(DiagnosisSlow, NullControlIsConsistent) {
   const auto dir = tempDir("null");
