@@ -1,5 +1,6 @@
 #include "metering/ReposeTest.hpp"
 
+#include "metering/experiment/Checkpoint.hpp"
 #include "metering/experiment/RestCriterion.hpp"
 #include "metering/experiment/SeedMix.hpp"
 #include "metering/experiment/TimeStepProbe.hpp"
@@ -17,8 +18,6 @@
 #include "metering/WallFactory.hpp"
 
 #include <H5Cpp.h>
-#include <fcntl.h>
-#include <unistd.h>
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
@@ -337,56 +336,19 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   };
   const std::string run_key = reposeRunKey(cfg);
   auto writeCheckpoint = [&] {
-    const std::filesystem::path file(cfg.checkpoint), tmp = file.string() + ".tmp";
-    {
-      std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
-      if (!o) throw InputError(tmp.string() + ": cannot write the checkpoint: " + std::strerror(errno));
-      dem::bin::putString(o, kCheckpointMagic);
-      dem::bin::putString(o, codeVersion());
-      dem::bin::putString(o, run_key);
-      const double wall = wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-      dem::bin::put(o, wall);
+    const double wall = wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    experiment::writeCheckpoint(cfg.checkpoint, kCheckpointMagic, run_key, wall, [&](std::ostream& o) {
       loopState([&](const auto& v) { dem::bin::put(o, v); });
       seriesVectors([&](const auto& v) { dem::bin::putVec(o, v); });
       sim.saveState(o);
-      o.flush();
-      if (!o) throw InputError(tmp.string() + ": writing the checkpoint failed (disk full?)");
-    }
-    // On disk before it replaces the previous checkpoint (a crash right after
-    // the rename must not leave an empty file in its place).
-    if (const int fd = ::open(tmp.c_str(), O_RDONLY); fd >= 0) {
-      ::fsync(fd);
-      ::close(fd);
-    }
-    std::error_code ec;
-    std::filesystem::rename(tmp, file, ec);
-    if (ec) throw InputError(cfg.checkpoint + ": cannot replace the checkpoint: " + ec.message());
+    });
   };
   if (!cfg.resume.empty()) {
     std::ifstream in(cfg.resume, std::ios::binary);
     if (!in) throw CheckpointError(cfg.resume + ": cannot read the checkpoint: " + std::strerror(errno));
     const std::string where = cfg.resume + ": ";
     try {
-      if (dem::bin::getString(in, "the header", 64) != kCheckpointMagic)
-        throw InputError("not a seeddem repose checkpoint");
-      const std::string version = dem::bin::getString(in, "the header", 4096);
-      if (version != codeVersion())
-        throw InputError("written by " + version + ", this is " + codeVersion() +
-                         ": a checkpoint continues only with the build that wrote it");
-      const std::string key = dem::bin::getString(in, "the run settings");
-      if (key != run_key) {
-        const auto a = nlohmann::json::parse(key, nullptr, false), b = nlohmann::json::parse(run_key);
-        std::string diff;
-        if (a.is_object()) {
-          for (const auto& [name, value] : b.items())
-            if (!a.contains(name) || a[name] != value) diff += (diff.empty() ? "" : ", ") + name;
-          for (const auto& [name, value] : a.items())
-            if (!b.contains(name)) diff += (diff.empty() ? "" : ", ") + name;
-        }
-        throw InputError("written by a run with other settings (" + (diff.empty() ? std::string("keys differ") : diff) +
-                         "): resume with the options of that run");
-      }
-      dem::bin::get(in, wall_before, "the wall time");
+      wall_before = experiment::readCheckpointHeader(in, kCheckpointMagic, "repose", run_key);
       loopState([&](auto& v) {
         using T = std::decay_t<decltype(v)>;
         if constexpr (std::is_same_v<T, bool>) {  // a byte that must be 0 or 1

@@ -114,15 +114,6 @@ Identity identity(const MeasuredData& d, size_t i, const Model& m, const std::fi
   return id;
 }
 
-std::string textDigest(const std::string& s) {
-  std::uint64_t h = 1469598103934665603ull;  // FNV-1a 64
-  for (unsigned char c : s) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return fmt::format("{:016x}", h);
-}
-
 const nlohmann::json* find(const nlohmann::json& j, const std::string& dotted) {
   const nlohmann::json* cur = &j;
   size_t from = 0;
@@ -162,7 +153,7 @@ std::filesystem::path Runner::paramsFile(const Model& m) {
   // No path in it: the same model reached from another working directory is
   // the same file, the same key, the same run.
   const std::string text = paramsText(m, "parameter file of a diagnosis run");
-  const auto file = dir_ / "params" / (textDigest(text) + ".toml");
+  const auto file = dir_ / "params" / (experiment::textDigest(text) + ".toml");
   if (!std::filesystem::exists(file)) {
     (void)parseMaterials(text, m.source.string() + " (as changed)");  // a value the solver refuses: say so now
     const auto tmp = file.string() + fmt::format(".{}.tmp", ::getpid());

@@ -9,8 +9,7 @@
 // key), the wall time [s] spent so far, then the test's own loop state and
 // Simulation::saveState.
 //
-// The seed-box test uses it; the repose test (metering/ReposeTest.cpp)
-// writes the same header with its own copy of this code (not yet moved).
+// The seed-box and the repose test use it.
 #include <nlohmann/json.hpp>
 
 #include <filesystem>

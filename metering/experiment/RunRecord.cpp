@@ -70,8 +70,9 @@ nlohmann::json readRecord(const std::filesystem::path& file, const std::string& 
   return j;
 }
 
-std::string keyDigest(const nlohmann::json& key) {
-  const std::string text = key.dump();
+std::string keyDigest(const nlohmann::json& key) { return textDigest(key.dump()); }
+
+std::string textDigest(const std::string& text) {
   std::uint64_t h = 1469598103934665603ull;
   for (unsigned char c : text) {
     h ^= c;

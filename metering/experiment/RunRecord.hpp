@@ -28,7 +28,9 @@ void writeRecord(const std::filesystem::path& file, nlohmann::json j, const std:
 /// unknown record_format, or a record without complete = true.
 nlohmann::json readRecord(const std::filesystem::path& file, const std::string& experiment);
 
-/// FNV-1a 64 of the compact JSON text, as 16 hex digits.
+/// FNV-1a 64 of a text, as 16 hex digits.
+std::string textDigest(const std::string& text);
+/// textDigest of the compact JSON text.
 std::string keyDigest(const nlohmann::json& key);
 
 }  // namespace seeddem::metering::experiment
