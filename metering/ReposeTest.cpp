@@ -1,6 +1,7 @@
 #include "metering/ReposeTest.hpp"
 
 #include "metering/experiment/Checkpoint.hpp"
+#include "metering/experiment/CoreShare.hpp"
 #include "metering/experiment/RestCriterion.hpp"
 #include "metering/experiment/SeedMix.hpp"
 #include "metering/experiment/TimeStepProbe.hpp"
@@ -192,6 +193,10 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   if (!(cfg.skin >= 0.0) || !std::isfinite(cfg.skin)) throw InputError("repose: --skin must be >= 0 m");
   sc.skin = cfg.skin;
   dem::Simulation sim(mt, sc);
+  // An automatic thread count (0) follows the live seeddem runs
+  // (experiment/CoreShare.hpp), rechecked at every sample below.
+  experiment::CoreShare share(cfg.threads);
+  share.apply(sim);
   std::vector<int> templates;
   std::vector<std::string> shape_of;
   if (spheres_only) {
@@ -403,6 +408,9 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
     } else if (k % sample_every != 0) {
       continue;
     }
+    // Between steps: the results do not depend on the thread count, so a
+    // changed share may apply mid-run (recounted at most once a second).
+    share.apply(sim);
     // Time series and phase changes, every sample_interval.
     const double t = sim.time();
     const double tube_bottom = lift.displacement(t).z();

@@ -1,10 +1,11 @@
 #include "metering/Runner.hpp"
 
 #include "metering/SimulationOutput.hpp"
+#include "metering/experiment/CoreShare.hpp"
 
-#include <omp.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -26,6 +27,11 @@ RunSummary runScenario(const Scenario& s_in, const RunOptions& opt) {
       throw dem::InputError(s.source.string() + ": " + e.what());
     }
   }();
+  // An automatic thread count (0) follows the live seeddem runs
+  // (experiment/CoreShare.hpp); an explicit one is kept. Both register.
+  experiment::CoreShare share(s.config.threads);
+  share.apply(sim);
+  int threads_used = sim.threads();
   const auto est = sim.estimateTimeStep(s.max_impact_speed);
   if (!opt.quiet) {
     spdlog::info("{}: {} bodies, {} spheres, {} walls, {} templates", s.source.string(), sim.bodies().size(),
@@ -73,6 +79,12 @@ RunSummary runScenario(const Scenario& s_in, const RunOptions& opt) {
       throw std::runtime_error("the simulation became unstable at t = " + std::to_string(sim.time()) +
                                " s (non-finite kinetic energy); try a smaller time_step");
     }
+    if ((k & 255) == 0) {
+      // Between steps: the results do not depend on the thread count, so a
+      // changed share may apply mid-run (recounted at most once a second).
+      share.apply(sim);
+      threads_used = std::max(threads_used, sim.threads());
+    }
     if (!opt.quiet && s.progress_interval > 0.0 && (k & 255) == 0) {
       const auto now = std::chrono::steady_clock::now();
       if (std::chrono::duration<double>(now - last_report).count() >= s.progress_interval) {
@@ -100,7 +112,7 @@ RunSummary runScenario(const Scenario& s_in, const RunOptions& opt) {
   r.potential_energy = sim.potentialEnergy();
   r.frames = writer ? writer->frames() : 0;
   r.neighbor_rebuilds = sim.neighborRebuilds();
-  r.threads = s.config.threads > 0 ? s.config.threads : omp_get_max_threads();
+  r.threads = threads_used;
   return r;
 }
 

@@ -24,7 +24,7 @@ struct RunSummary {
   double kinetic_energy = 0.0, potential_energy = 0.0;  ///< at the end [J]
   size_t frames = 0;
   long neighbor_rebuilds = 0;
-  int threads = 1;
+  int threads = 1;  ///< the most threads used at once (an automatic count follows the core share)
 };
 
 /// Throws dem::InputError for bad input (before any stepping where possible).

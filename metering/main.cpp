@@ -73,7 +73,7 @@ int main(int argc, char** argv) {
   int threads = -1;
   bool quiet = false;
   run->add_option("scenario", scenario_file, "scenario file")->required();
-  run->add_option("-t,--threads", threads, "OpenMP threads (overrides [simulation] threads; 0 = all cores)");
+  run->add_option("-t,--threads", threads, "OpenMP threads (overrides [simulation] threads; 0 = automatic: all cores alone, shared with other live seeddem runs)");
   run->add_option("-o,--output", output, "HDF5 output file (overrides [simulation] output)");
   run->add_flag("-q,--quiet", quiet, "no progress output");
 
@@ -142,7 +142,7 @@ int main(int argc, char** argv) {
   repose->add_option("--lift-step-factor", rc.lift_step_factor,
                      "fixed step from the lift on = F x the fill's step (0.99: a perturbation of the lift alone)")
       ->capture_default_str();
-  repose->add_option("-t,--threads", rc.threads, "OpenMP threads (0 = all cores)");
+  repose->add_option("-t,--threads", rc.threads, "OpenMP threads (0 = automatic: all cores alone, shared with other live seeddem runs)");
   repose->add_option("--skin", rc.skin, "neighbour-list skin [m] (default 0.4 x smallest sphere radius)");
   repose->add_option("--json", json_file, "write the results as JSON");
   repose->add_option("--png-dir", png_dir, "write one side-view PNG per azimuth here");
@@ -220,7 +220,7 @@ int main(int argc, char** argv) {
                   "seeds carried up by the tube that may be left out of a pile (as for repose)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
-  cal->add_option("-t,--threads", cc.base.threads, "OpenMP threads per run when --jobs 1 (0 = all cores)");
+  cal->add_option("-t,--threads", cc.base.threads, "OpenMP threads per run when --jobs 1 (0 = automatic: all cores alone, shared with other live seeddem runs)");
   cal->add_option("--json", cal_json, "write the calibration summary as JSON");
   cal->add_option("--write-params", cal_params_out, "write the parameter file with the calibrated mu_r");
   cal->add_option("--svg", cal_svg, "write the angle-vs-mu_r figure (paper Fig. 10)");

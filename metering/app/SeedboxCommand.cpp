@@ -41,7 +41,7 @@ Subcommand addSeedboxCommand(CLI::App& parent) {
                 "multiply the thickness of horse-tooth, prism, spherical (H P S; a diagnosis's thickness_scale)")
       ->expected(3);
   s->add_option("--time-limit", o->cfg.time_limit, "simulated time limit [s]")->capture_default_str();
-  s->add_option("-t,--threads", o->cfg.threads, "OpenMP threads (0 = all cores)");
+  s->add_option("-t,--threads", o->cfg.threads, "OpenMP threads (0 = automatic: all cores alone, shared with other live seeddem runs)");
   s->add_option("--json", o->json, "write the run record (JSON)");
   s->add_option("--png", o->png, "write the side view with L1 and L2 (PNG)");
   s->add_option("-o,--output", o->cfg.output, "write the final state and the rest-check series (HDF5, docs/output.md)");

@@ -11,6 +11,7 @@
 #include "metering/Version.hpp"
 #include "metering/WallFactory.hpp"
 #include "metering/experiment/Checkpoint.hpp"
+#include "metering/experiment/CoreShare.hpp"
 #include "metering/experiment/RestCriterion.hpp"
 #include "metering/experiment/TimeStepProbe.hpp"
 #include "metering/seedbox/SeedboxPicture.hpp"
@@ -150,6 +151,10 @@ SeedboxResult runSeedbox(const SeedboxConfig& cfg) {
   dem::SimulationConfig sc;
   sc.threads = cfg.threads;
   dem::Simulation sim(mt, sc);
+  // An automatic thread count (0) follows the live seeddem runs
+  // (experiment/CoreShare.hpp), rechecked at every sample below.
+  experiment::CoreShare share(cfg.threads);
+  share.apply(sim);
   std::vector<int> templates, materials, shape_index;
   double r_bound = 0.0;
   SeedboxResult res;
@@ -313,6 +318,9 @@ SeedboxResult runSeedbox(const SeedboxConfig& cfg) {
     }
     sim.step();
     if (k % sample_every != 0) continue;
+    // Between steps: the results do not depend on the thread count, so a
+    // changed share may apply mid-run (recounted at most once a second).
+    share.apply(sim);
     const double t = sim.time(), v_e = experiment::energySpeed(sim);
     if (!std::isfinite(v_e))
       throw std::runtime_error("seedbox: the simulation became unstable (non-finite kinetic energy) at t = " +
