@@ -32,6 +32,22 @@ struct ForceTorque {
   Vec3 torque = Vec3::Zero();
 };
 
+/// What the diagnostics read of a sphere pair's last step
+/// (collectContacts, overlapEquivalentSpeed).
+struct PairDiag {
+  Vec3 normal_force = Vec3::Zero();  ///< normal part of the force on i [N]
+  double overlap = 0.0;              ///< [m]
+};
+
+/// A touching pair's last result as the saved state holds it (the force on
+/// i is -force_j; the torque on i is recomputed by the next step before any use).
+struct PairOut {
+  Vec3 force_j = Vec3::Zero();       ///< contact force on sphere j [N] (on i: -force_j)
+  Vec3 torque_j = Vec3::Zero();      ///< torque on j about its centre (lever + rolling) [N m]
+  Vec3 normal_force = Vec3::Zero();  ///< normal part of the force on i [N]
+  double overlap = 0.0;              ///< [m]
+};
+
 struct WallKey {
   int32_t sphere, wall;
   int64_t patch;
@@ -98,20 +114,45 @@ struct Simulation::Impl {
   // Verlet list and per-pair history/results (index-aligned with `pairs`).
   std::vector<SpherePair> pairs;
   std::vector<kernels::ContactHistory> pair_history;
-  std::vector<ContactSlot> pair_slots;
-  /// 1 where the pair touched at the last step (dense, for the reductions).
-  /// Invariant: a pair marked 0 has a zero history, so a pair that stays
-  /// apart costs no history write.
-  std::vector<uint8_t> pair_active;
-  // CSR of the pairs per sphere: sphere s owns entries [csr_start[s],
-  // csr_start[s+1]), one per listed pair it is in, in pair order. The pair
-  // loop writes each touching pair's result for side i to entry
-  // pair_entry[2p] and for side j to pair_entry[2p+1], so the per-sphere
-  // reduction reads its entries in sequence instead of gathering pair
-  // results from all over the list (same values, same order of the sums).
-  std::vector<int32_t> csr_start, pair_entry;
-  std::vector<ForceTorque> entry_result;
-  std::vector<uint8_t> entry_active;  ///< 1 where the entry's pair touched at the last step
+  std::vector<PairDiag> pair_diag;   ///< the last step's normal force and overlap (valid where active)
+  std::vector<uint8_t> pair_active;  ///< 1 where the pair touched at the last step
+  // The pair list is sorted by (i, j): sphere s is the i side of the pairs
+  // [row_start[s], row_start[s+1]) and the j side of pairs with a smaller i.
+  // The pair loop writes the i side of pair p to iside_result[p] (in list
+  // order) and the j side to jside_result[jside_slot[p]], where sphere s owns
+  // the slots [jside_start[s], jside_start[s+1]), one per pair it is the j
+  // side of, in pair order. The reduction of sphere s then reads both in
+  // sequence and adds them in pair order: its j sides, then its i sides, the
+  // same sums in the same order as the per-sphere entry list this replaced
+  // (2026-12-20: no per-entry touching bytes, no entry index per pair, a
+  // 32-byte diagnostic record instead of a 64-byte result slot), so
+  // trajectories are bitwise those of before.
+  // Invariant: a pair that did not touch at the last step has a zero history
+  // and zero results, so the reduction adds them without testing (x + 0 = x)
+  // and a pair that stays apart costs no write. Every sum has a fixed order,
+  // so the state does not depend on the thread count.
+  std::vector<int32_t> row_start, jside_start, jside_slot;
+  std::vector<ForceTorque> iside_result, jside_result;
+
+  /// Rows, j-side slots (zeroed) and diagnostics (zeroed) for `pairs`.
+  void indexPairs(int32_t ns) {
+    pair_diag.assign(pairs.size(), PairDiag{});
+    row_start.assign(static_cast<size_t>(ns) + 1, 0);
+    jside_start.assign(static_cast<size_t>(ns) + 1, 0);
+    for (const auto& p : pairs) {
+      ++row_start[static_cast<size_t>(p.i) + 1];
+      ++jside_start[static_cast<size_t>(p.j) + 1];
+    }
+    for (int32_t s = 0; s < ns; ++s) {
+      row_start[static_cast<size_t>(s) + 1] += row_start[static_cast<size_t>(s)];
+      jside_start[static_cast<size_t>(s) + 1] += jside_start[static_cast<size_t>(s)];
+    }
+    jside_slot.resize(pairs.size());
+    std::vector<int32_t> fill(jside_start.begin(), jside_start.end() - 1);
+    for (size_t p = 0; p < pairs.size(); ++p) jside_slot[p] = fill[static_cast<size_t>(pairs[p].j)]++;
+    iside_result.assign(pairs.size(), ForceTorque{});
+    jside_result.assign(pairs.size(), ForceTorque{});
+  }
   std::vector<Vec3> x_at_build;
   bool list_dirty = true;
   double skin = 0.0;
@@ -124,6 +165,9 @@ struct Simulation::Impl {
     std::vector<kernels::ContactHistory> history;  // index-aligned with contacts
     std::vector<ContactSlot> slots;                // index-aligned with contacts
     std::vector<Vec3> torque;                      // on the sphere about its centre [N m], index-aligned
+    /// Sphere s0 + k owns contacts [sphere_start[k], sphere_start[k+1]) (CSR
+    /// over the block's spheres, for the reduction).
+    std::vector<int32_t> sphere_start;
   };
   std::vector<WallBlock> wall_blocks, wall_blocks_prev;
 
@@ -382,22 +426,7 @@ void Simulation::computeForces() {
     im.pairs = std::move(fresh);
     im.pair_history = std::move(hist);
     im.pair_active = std::move(was_active);
-    im.pair_slots.assign(im.pairs.size(), ContactSlot{});
-    // CSR of pair entries per sphere, in pair order.
-    im.csr_start.assign(static_cast<size_t>(ns) + 1, 0);
-    for (const auto& p : im.pairs) {
-      ++im.csr_start[static_cast<size_t>(p.i) + 1];
-      ++im.csr_start[static_cast<size_t>(p.j) + 1];
-    }
-    for (int32_t s = 0; s < ns; ++s) im.csr_start[static_cast<size_t>(s) + 1] += im.csr_start[static_cast<size_t>(s)];
-    im.pair_entry.resize(2 * im.pairs.size());
-    std::vector<int32_t> fill(im.csr_start.begin(), im.csr_start.end() - 1);
-    for (size_t p = 0; p < im.pairs.size(); ++p) {
-      im.pair_entry[2 * p] = fill[static_cast<size_t>(im.pairs[p].i)]++;
-      im.pair_entry[2 * p + 1] = fill[static_cast<size_t>(im.pairs[p].j)]++;
-    }
-    im.entry_result.resize(2 * im.pairs.size());
-    im.entry_active.assign(2 * im.pairs.size(), 0);  // set by the pair loop below
+    im.indexPairs(ns);
     im.x_at_build = spheres_.x;
     im.build_time = time_;
     im.wall_cached.assign(walls_.size(), 0);
@@ -438,8 +467,8 @@ void Simulation::computeForces() {
 
   const double dt = dt_;
   // --- 2./3. sphere-sphere and sphere-wall contacts in one parallel region ---
-  // Every contact is evaluated on its own (pairs by index, walls per block of
-  // spheres), so the results do not depend on the thread count.
+  // Pairs per sphere of their i side, walls per block of spheres; each sum
+  // has a fixed order, so the results do not depend on the thread count.
   const auto np = static_cast<int64_t>(im.pairs.size());
   const int32_t nblocks = (ns + kWallBlock - 1) / kWallBlock;
   std::swap(im.wall_blocks, im.wall_blocks_prev);
@@ -465,19 +494,16 @@ void Simulation::computeForces() {
       }
       kernels::ContactHistory& hist = im.pair_history[static_cast<size_t>(p)];
       uint8_t& was = im.pair_active[static_cast<size_t>(p)];
-      // The pair's CSR entries (looked up only when the pair touches or lets go).
-      const auto ei = [&] { return static_cast<size_t>(im.pair_entry[2 * static_cast<size_t>(p)]); };
-      const auto ej = [&] { return static_cast<size_t>(im.pair_entry[2 * static_cast<size_t>(p) + 1]); };
       if (!touching) {
-        if (was) {
+        if (was) {  // keep the invariant: apart means zero history and zero results
           was = 0;
           hist = {};
-          im.entry_active[ei()] = im.entry_active[ej()] = 0;
+          im.iside_result[static_cast<size_t>(p)] = {};
+          im.jside_result[static_cast<size_t>(im.jside_slot[static_cast<size_t>(p)])] = {};
         }
         continue;
       }
       was = 1;
-      ContactSlot& slot = im.pair_slots[static_cast<size_t>(p)];
       const double dist = std::sqrt(dist2);
       kernels::ContactInput c;
       c.n = d / dist;
@@ -510,11 +536,11 @@ void Simulation::computeForces() {
       }
       const kernels::ContactResult r = kernels::evaluate(pc, c, hist);
       ++active;
-      const Vec3& f = storeResult(slot, c.overlap, r);
-      const size_t e_i = ei(), e_j = ej();
-      im.entry_result[e_i] = {f, (cp - spheres_.x[i]).cross(f) + r.roll_torque_i};
-      im.entry_result[e_j] = {-f, (cp - spheres_.x[j]).cross(-f) + r.roll_torque_j};
-      im.entry_active[e_i] = im.entry_active[e_j] = 1;
+      const Vec3 f = r.normal_force + r.tangential_force;  // on i
+      // Torques about the sphere centres (lever + rolling).
+      im.iside_result[static_cast<size_t>(p)] = {f, (cp - spheres_.x[i]).cross(f) + r.roll_torque_i};
+      im.jside_result[static_cast<size_t>(im.jside_slot[static_cast<size_t>(p)])] = {-f, (cp - spheres_.x[j]).cross(-f) + r.roll_torque_j};
+      im.pair_diag[static_cast<size_t>(p)] = {r.normal_force, c.overlap};
     }
 #pragma omp for schedule(dynamic, 1) nowait
     for (int32_t b = 0; b < static_cast<int32_t>(im.wall_blocks.size()); ++b) {
@@ -557,6 +583,9 @@ size_t Simulation::wallBlockContacts(int32_t b, const SphereView& view) {
   }
   blk.slots.assign(nw, ContactSlot{});
   blk.torque.assign(nw, Vec3::Zero());
+  blk.sphere_start.assign(static_cast<size_t>(s1 - s0) + 1, 0);
+  for (const WallContact& c : out) ++blk.sphere_start[static_cast<size_t>(c.sphere - s0) + 1];
+  for (size_t k = 1; k < blk.sphere_start.size(); ++k) blk.sphere_start[k] += blk.sphere_start[k - 1];
 
   const double dt = dt_;
   size_t active = 0;
@@ -617,30 +646,24 @@ void Simulation::advanceBodies() {
 
     // Forces and torques: per sphere, then about the body's centre of mass.
     Vec3 fb = Vec3::Zero(), tb = Vec3::Zero();
-    size_t blk = im.wall_blocks.size();  // block of the wall-contact cursor
-    size_t k = 0;
     for (int32_t s = s0; s < s1; ++s) {
       const auto ss = static_cast<size_t>(s);
       Vec3 f = Vec3::Zero(), t = Vec3::Zero();
-      for (auto e = static_cast<size_t>(im.csr_start[ss]); e < static_cast<size_t>(im.csr_start[ss + 1]); ++e) {
-        if (!im.entry_active[e]) continue;
-        f += im.entry_result[e].force;
-        t += im.entry_result[e].torque;
+      // Pair order: the pairs (k, s), k < s, then the pairs (s, j); zero where apart.
+      for (auto e = static_cast<size_t>(im.jside_start[ss]); e < static_cast<size_t>(im.jside_start[ss + 1]); ++e) {
+        f += im.jside_result[e].force;
+        t += im.jside_result[e].torque;
+      }
+      for (auto p = static_cast<size_t>(im.row_start[ss]); p < static_cast<size_t>(im.row_start[ss + 1]); ++p) {
+        f += im.iside_result[p].force;
+        t += im.iside_result[p].torque;
       }
       if (!im.wall_blocks.empty()) {
-        const auto sb = static_cast<size_t>(s / kWallBlock);
-        const auto& wc = im.wall_blocks[sb].contacts;
-        if (sb != blk) {  // first sphere of the body in this block: find its first contact
-          blk = sb;
-          k = static_cast<size_t>(std::lower_bound(wc.begin(), wc.end(), s,
-                                                   [](const WallContact& c, int32_t v) { return c.sphere < v; }) -
-                                  wc.begin());
-        }
-        const auto& slots = im.wall_blocks[sb].slots;
-        const auto& torque = im.wall_blocks[sb].torque;
-        for (; k < wc.size() && wc[k].sphere == s; ++k) {
-          f += slots[k].force;
-          t += torque[k];
+        const Impl::WallBlock& wb = im.wall_blocks[static_cast<size_t>(s / kWallBlock)];
+        const auto local = static_cast<size_t>(s % kWallBlock);
+        for (auto k = static_cast<size_t>(wb.sphere_start[local]); k < static_cast<size_t>(wb.sphere_start[local + 1]); ++k) {
+          f += wb.slots[k].force;
+          t += wb.torque[k];
         }
       }
       fb += f;
@@ -725,7 +748,7 @@ double Simulation::overlapEquivalentSpeed() const {
     const double E = materials_.pairUnchecked(spheres_.material[i], spheres_.material[j]).E_star;
     const auto bi = static_cast<size_t>(spheres_.body[i]), bj = static_cast<size_t>(spheres_.body[j]);
     if (bodies_.fixed[bi] && bodies_.fixed[bj]) continue;
-    keep(E, ri * rj / (ri + rj), reduced(bi, bj), im.pair_slots[p].overlap);
+    keep(E, ri * rj / (ri + rj), reduced(bi, bj), im.pair_diag[p].overlap);
   }
   for (const auto& blk : im.wall_blocks)
     for (size_t k = 0; k < blk.contacts.size(); ++k) {
@@ -762,9 +785,9 @@ void Simulation::collectContacts(std::vector<ContactRecord>& out) const {
   const Impl& im = *impl_;
   for (size_t p = 0; p < im.pairs.size(); ++p) {
     if (!im.pair_active[p]) continue;
-    const ContactSlot& s = im.pair_slots[p];
+    const PairDiag& d = im.pair_diag[p];
     out.push_back({spheres_.body[static_cast<size_t>(im.pairs[p].i)], spheres_.body[static_cast<size_t>(im.pairs[p].j)],
-                   s.overlap, s.normal_force, s.force - s.normal_force});
+                   d.overlap, d.normal_force, im.iside_result[p].force - d.normal_force});
   }
   for (const auto& blk : im.wall_blocks)
     for (size_t k = 0; k < blk.contacts.size(); ++k) {
@@ -779,9 +802,10 @@ size_t Simulation::activeContactCount() const { return impl_->active_contacts; }
 
 namespace {
 
-// "SEDStat3" (little-endian). Format 3 (2026-12-18): result slots without
-// the per-pair torques (they moved to the reduction's entries).
-constexpr uint64_t kStateMagic = 0x3374617453444553ULL;
+// "SEDStat4" (little-endian). Format 4 (2026-12-20): per-pair results as the
+// reduction reads them (force and torque on j, normal force, overlap).
+constexpr uint64_t kStateMagic = 0x3474617453444553ULL;
+constexpr uint64_t kStateMagicFormat3 = 0x3374617453444553ULL;  // "SEDStat3"
 constexpr uint64_t kStateMagicFormat2 = 0x3274617453444553ULL;  // "SEDStat2"
 
 }  // namespace
@@ -810,16 +834,17 @@ void Simulation::saveState(std::ostream& out) const {
   // its slot is never read), and the wall contacts of the last step per block.
   std::vector<SpherePair> pairs;
   std::vector<kernels::ContactHistory> hist;
-  std::vector<ContactSlot> slots;
+  std::vector<PairOut> results;
   for (size_t p = 0; p < im.pairs.size(); ++p)
     if (im.pair_active[p]) {
       pairs.push_back(im.pairs[p]);
       hist.push_back(im.pair_history[p]);
-      slots.push_back(im.pair_slots[p]);
+      const ForceTorque& jr = im.jside_result[static_cast<size_t>(im.jside_slot[p])];
+      results.push_back({jr.force, jr.torque, im.pair_diag[p].normal_force, im.pair_diag[p].overlap});
     }
   bin::putVec(out, pairs);
   bin::putVec(out, hist);
-  bin::putVec(out, slots);
+  bin::putVec(out, results);
   bin::put(out, static_cast<uint64_t>(im.active_contacts));
   bin::put(out, static_cast<uint64_t>(im.wall_blocks.size()));
   for (const auto& blk : im.wall_blocks) {
@@ -844,8 +869,9 @@ void Simulation::loadStateUnchecked(std::istream& in) {
   auto getVec = [&](auto& v, const char* what, uint64_t max_size) { bin::getVec(in, v, what, max_size); };
   uint64_t magic = 0, nb = 0, ns = 0, nw = 0;
   get(magic, "the header");
-  if (magic == kStateMagicFormat2)
-    throw InputError("an older state format (2, builds before 2026-12-18); continue it with the build that wrote it");
+  if (magic == kStateMagicFormat2 || magic == kStateMagicFormat3)
+    throw InputError(std::string("an older state format (") + (magic == kStateMagicFormat2 ? "2, builds before 2026-12-18" : "3, builds before 2026-12-20") +
+                     "); continue it with the build that wrote it");
   if (magic != kStateMagic) throw InputError("not a seeddem simulation state");
   get(nb, "the header");
   get(ns, "the header");
@@ -875,7 +901,8 @@ void Simulation::loadStateUnchecked(std::istream& in) {
   const uint64_t max_contacts = ns * 64 + 1024;  // a guard against a damaged size
   getVec(im.pairs, "the pair list", max_contacts);
   exact(im.pair_history, "pair histories", im.pairs.size());
-  exact(im.pair_slots, "pair results", im.pairs.size());
+  std::vector<PairOut> results;
+  exact(results, "pair results", im.pairs.size());
   im.pair_active.assign(im.pairs.size(), 1);  // the touching pairs only were saved
   uint64_t active = 0;
   get(active, "the contact count");
@@ -885,6 +912,12 @@ void Simulation::loadStateUnchecked(std::istream& in) {
       throw InputError("a pair names a sphere that does not exist");
   if (!std::is_sorted(im.pairs.begin(), im.pairs.end()))
     throw InputError("the pair list is not sorted");
+  im.indexPairs(static_cast<int32_t>(ns));
+  for (size_t p = 0; p < im.pairs.size(); ++p) {
+    im.jside_result[static_cast<size_t>(im.jside_slot[p])] = {results[p].force_j, results[p].torque_j};
+    im.iside_result[p].force = -results[p].force_j;  // for collectContacts; the next step recomputes both
+    im.pair_diag[p] = {results[p].normal_force, results[p].overlap};
+  }
   uint64_t nblk = 0;
   get(nblk, "the wall contacts");
   if (nblk > ns / kWallBlock + 1) throw InputError("implausible number of wall-contact blocks");

@@ -1,5 +1,6 @@
 // seeddem_bench: throughput of the solver on settled piles (not a test).
-//   seeddem_bench [--quick] [--csv FILE]
+//   seeddem_bench [--quick] [--csv FILE] [--only CASE] [--steps N] [--threads LIST]
+//                 [--state-cache DIR]
 // Cases (issue #2): (a) 10 000 monodisperse spheres of 5 mm diameter settling
 // in a box, (b) 1 000 horse-tooth clumps (sizes sampled) settling, both at the
 // paper's seed stiffness (G = 1.37e8 Pa, rho = 1197 kg/m^3, nu = 0.4) against
@@ -13,11 +14,13 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <sstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 using namespace seeddem;
 
@@ -90,16 +93,29 @@ Timing timeSteps(dem::Simulation& sim, long steps) {
 
 int main(int argc, char** argv) {
   bool quick = false;
-  std::string csv, only;
+  std::string csv, only, cache_dir;
+  long steps = 0;  // 0: 2 000 (200 with --quick)
+  std::vector<int> thread_counts{1, 2};
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--quick")) quick = true;
     else if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv = argv[++i];
     else if (!std::strcmp(argv[i], "--only") && i + 1 < argc) only = argv[++i];
-    else {
-      std::fprintf(stderr, "usage: seeddem_bench [--quick] [--csv FILE] [--only CASE]\n");
+    else if (!std::strcmp(argv[i], "--state-cache") && i + 1 < argc) cache_dir = argv[++i];
+    else if (!std::strcmp(argv[i], "--steps") && i + 1 < argc) steps = std::atol(argv[++i]);
+    else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) {
+      thread_counts.clear();
+      std::stringstream list(argv[++i]);
+      for (std::string t; std::getline(list, t, ',');) thread_counts.push_back(std::atoi(t.c_str()));
+    } else {
+      std::fprintf(stderr,
+                   "usage: seeddem_bench [--quick] [--csv FILE] [--only CASE] [--steps N] [--threads 1,2]\n"
+                   "                     [--state-cache DIR]\n"
+                   "  --state-cache DIR  keep each settled state in DIR/CASE.state and start from it next\n"
+                   "                     time (a restart file of this build; settled anew if it does not load)\n");
       return 2;
     }
   }
+  if (steps <= 0) steps = quick ? 200 : 2000;
   struct Case {
     const char* name;
     std::string toml;
@@ -165,16 +181,34 @@ box_max = [0.06, 0.06, 0.37]
     dem::Simulation sim = metering::buildSimulation(s);
     sim.setThreads(2);
     const long settle_steps = static_cast<long>(c.settle / sim.timeStep());
+    const auto cache = cache_dir.empty() ? std::filesystem::path()
+                                         : std::filesystem::path(cache_dir) / (std::string(c.name) + (quick ? "-quick" : "") + ".state");
+    bool loaded = false;
+    if (!cache.empty() && std::filesystem::exists(cache)) {
+      try {
+        std::ifstream in(cache, std::ios::binary);
+        sim.loadState(in);
+        loaded = sim.stepCount() == settle_steps;
+      } catch (const std::exception& e) {
+        std::printf("%s: %s does not load (%s); settling anew\n", c.name, cache.c_str(), e.what());
+      }
+      if (!loaded) sim = metering::buildSimulation(s), sim.setThreads(2);
+    }
     const auto t0 = std::chrono::steady_clock::now();
-    sim.run(settle_steps);
+    if (!loaded) sim.run(settle_steps);
     const double settle_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("%s: %zu bodies, %zu spheres, dt %.3g s; settled %.3g s (%ld steps) in %.1f s wall, KE %.3e J\n",
-                c.name, sim.bodies().size(), sim.spheres().size(), sim.timeStep(), c.settle, settle_steps, settle_wall,
-                sim.kineticEnergy());
-    for (int threads : {1, 2}) {
+    if (!cache.empty() && !loaded) {
+      std::filesystem::create_directories(cache.parent_path());
+      std::ofstream o(cache, std::ios::binary);
+      sim.saveState(o);
+    }
+    std::printf("%s: %zu bodies, %zu spheres, dt %.3g s; settled %.3g s (%ld steps) %s %.1f s wall, KE %.3e J\n",
+                c.name, sim.bodies().size(), sim.spheres().size(), sim.timeStep(), c.settle, settle_steps,
+                loaded ? "(from the state cache) in" : "in", settle_wall, sim.kineticEnergy());
+    for (int threads : thread_counts) {
       sim.setThreads(threads);
       const long rebuilds0 = sim.neighborRebuilds();
-      const Timing t = timeSteps(sim, quick ? 200 : 2000);
+      const Timing t = timeSteps(sim, steps);
       std::printf("  (%ld neighbour-list rebuilds in the timed steps)\n", sim.neighborRebuilds() - rebuilds0);
       std::printf("  %d thread(s): %8.0f steps/s  %.3e sphere-steps/s  %.3e contacts/s  (%.0f contacts/step)\n", threads,
                   t.steps_per_s, t.sphere_steps_per_s, t.contacts_per_s, t.contacts_per_step);

@@ -253,7 +253,7 @@ TEST(Determinism, ARunSavedAndRestoredContinuesBitwise) {
   EXPECT_THROW(settlingPile(1).loadState(cut), dem::InputError);
   // A state in the earlier format (result slots with torques) is named as such.
   std::string old_format = bytes;
-  old_format[7] = '2';  // "SEDStat3" -> "SEDStat2"
+  old_format[7] = '3';  // "SEDStat4" -> "SEDStat3"
   std::stringstream s3(old_format);
   try {
     settlingPile(1).loadState(s3);
