@@ -319,8 +319,11 @@ Scenario parseScenario(const std::string& text, const std::string& name, const s
   const toml::table& sim = tableAt(r, *simn, "simulation");
   r.checkKeys(sim, "simulation",
               {"duration", "time_step", "gravity", "output", "output_interval", "output_contacts", "threads", "skin",
-               "seed", "max_impact_speed", "progress_interval"});
+               "seed", "max_impact_speed", "progress_interval", "max_initial_overlap"});
   s.duration = r.number(sim, "simulation", "duration", std::nullopt, positive, "a duration > 0 [s]");
+  s.max_initial_overlap =
+      r.number(sim, "simulation", "max_initial_overlap", 0.0, [](double v) { return v >= 0.0 && v <= 0.1; },
+               "a fraction of the smaller sphere radius in [0, 0.1]");
   if (sim.get("time_step"))
     s.time_step = r.number(sim, "simulation", "time_step", std::nullopt, positive, "a time step > 0 [s]");
   s.config.gravity = r.vec3(sim, "simulation", "gravity", Vec3(0.0, 0.0, -9.81));
@@ -459,7 +462,10 @@ dem::Simulation buildSimulation(const Scenario& s, std::string* warning) {
     if (w.type == WallSpec::Type::Plane) sim.addWall(std::make_unique<dem::PlaneWall>(w.point, w.normal, w.material, w.motion));
     else sim.addWall(makeMeshWall(w));
   }
-  // Bodies must not overlap at the start (huge first-step forces otherwise).
+  // Bodies must not overlap at the start (huge first-step forces otherwise),
+  // unless the scenario accepts small overlaps (a settled packing loaded as
+  // [[bodies]]: its contacts start from the overlap, with no tangential or
+  // rolling history).
   {
     std::vector<dem::SpherePair> pairs;
     const auto& S = sim.spheres();
@@ -467,11 +473,16 @@ dem::Simulation buildSimulation(const Scenario& s, std::string* warning) {
     for (const auto& p : pairs) {
       const auto i = static_cast<size_t>(p.i), j = static_cast<size_t>(p.j);
       const double overlap = S.radius[i] + S.radius[j] - (S.x[i] - S.x[j]).norm();
-      if (overlap > 1e-9 * (S.radius[i] + S.radius[j])) {
+      const double rmin = std::min(S.radius[i], S.radius[j]);
+      if (overlap > std::max(1e-9 * (S.radius[i] + S.radius[j]), s.max_initial_overlap * rmin)) {
         std::ostringstream m;
         m << s.source.string() << ": bodies " << S.body[i] << " and " << S.body[j]
-          << " (in file order, [[bodies]] first, then [[fill]]) overlap by " << overlap * 1e3
-          << " mm at the start; move them apart";
+          << " (in file order, [[bodies]] first, then [[fill]]) overlap by " << overlap * 1e3 << " mm ("
+          << 100.0 * overlap / rmin << " % of the smaller radius) at the start; move them apart";
+        if (s.max_initial_overlap > 0.0)
+          m << " (accepted: up to " << 100.0 * s.max_initial_overlap << " %, [simulation] max_initial_overlap)";
+        else
+          m << ", or accept small overlaps with [simulation] max_initial_overlap (a fraction of the radius, at most 0.1)";
         throw InputError(m.str());
       }
     }

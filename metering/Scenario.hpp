@@ -53,6 +53,10 @@ struct Scenario {
   double output_interval = 0.0;          ///< [s], 0 = only first and last frame
   bool output_contacts = true;
   double progress_interval = 5.0;        ///< [s of wall time] between progress lines, 0 = off
+  /// Largest body-body overlap accepted at the start, as a fraction of the
+  /// smaller sphere's radius [-] (0 = none, the default; at most 0.1): lets a
+  /// packing settled by another code or an earlier run be loaded as [[bodies]].
+  double max_initial_overlap = 0.0;
 };
 
 /// Parses and validates a scenario file. Throws dem::InputError with

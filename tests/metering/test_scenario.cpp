@@ -7,6 +7,7 @@
 #include <H5Cpp.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -271,6 +272,49 @@ position = [0.01, 0.02, 0.0045]
     EXPECT_NE(m.find("no_such.stl"), std::string::npos) << m;
     EXPECT_NE(m.find("mesh.toml:"), std::string::npos) << m;
   }
+}
+
+// [simulation] max_initial_overlap: a packing with small overlaps (one
+// settled elsewhere) is accepted up to the stated fraction of the smaller
+// radius and refused beyond it with a message naming the option; the
+// accepted overlap is released as a Hertz contact. Two glass spheres at rest
+// overlapping by d (no gravity, e = 1: no damping, head-on: no friction)
+// must end with the stored elastic energy U = 8/15 E* sqrt(R*) d^(5/2)
+// (Johnson 1985, the integral of Fn = 4/3 E* sqrt(R*) d^(3/2)) as kinetic
+// energy, to the accuracy of the step (1 %).
+TEST(Scenario, SmallInitialOverlapsAreAcceptedWhenAskedAndReleaseTheHertzEnergy) {
+  std::string bed = replaced(kBase, "position = [0.0101, 0.0, 0.0]", "position = [0.0098, 0.0, 0.0]");
+  bed = replaced(bed, "position = [-0.0101, 0.0, 0.0]", "position = [-0.0098, 0.0, 0.0]");
+  bed = replaced(bed, "velocity = [10.0, 0.0, 0.0]", "velocity = [0.0, 0.0, 0.0]");
+  bed = replaced(bed, "velocity = [-10.0, 0.0, 0.0]", "velocity = [0.0, 0.0, 0.0]");
+  const double d = 2.0 * 0.01 - 2.0 * 0.0098;  // 0.4 mm = 4 % of the radius
+  auto message = [&](const std::string& text) {
+    try {
+      (void)metering::buildSimulation(metering::parseScenario(text, "bed.toml"));
+    } catch (const dem::InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string refused = message(bed);  // default: no overlap accepted
+  EXPECT_NE(refused.find("overlap by 0.4 mm (4 % of the smaller radius)"), std::string::npos) << refused;
+  EXPECT_NE(refused.find("max_initial_overlap"), std::string::npos) << refused;
+  const std::string too_small = message(replaced(bed, "duration = 2e-4\n", "duration = 2e-4\nmax_initial_overlap = 0.03\n"));
+  EXPECT_NE(too_small.find("accepted: up to 3 %"), std::string::npos) << too_small;
+  EXPECT_NE(parseError(replaced(bed, "duration = 2e-4\n", "duration = 2e-4\nmax_initial_overlap = 0.2\n"))
+                .find("max_initial_overlap"),
+            std::string::npos);
+  const std::string accepted = replaced(bed, "duration = 2e-4\n", "duration = 2e-4\nmax_initial_overlap = 0.05\n");
+  EXPECT_EQ(message(accepted), "");
+  auto sim = metering::buildSimulation(metering::parseScenario(accepted, "bed.toml"));
+  const double E = 4.8e10, nu = 0.2;
+  const double E_star = 1.0 / (2.0 * (1.0 - nu * nu) / E), R_star = 0.005;
+  const double U = 8.0 / 15.0 * E_star * std::sqrt(R_star) * std::pow(d, 2.5);
+  ASSERT_EQ(sim.kineticEnergy(), 0.0);
+  for (int k = 0; k < 20000 && sim.activeContactCount() + (k == 0 ? 1 : 0) > 0; ++k) sim.step();
+  ASSERT_EQ(sim.activeContactCount(), 0u) << "the spheres did not separate";
+  EXPECT_NEAR(sim.kineticEnergy(), U, 0.01 * U);
+  EXPECT_GT(sim.bodies().x[1].x() - sim.bodies().x[0].x(), 0.02);  // apart
 }
 
 TEST(Scenario, OverlappingStartIsRefusedAndSingleFreeBodyRuns) {
