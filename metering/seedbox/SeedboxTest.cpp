@@ -231,6 +231,8 @@ SeedboxResult runSeedbox(const SeedboxConfig& cfg) {
     f(place_rng);
     f(next_checkpoint);
     f(res.fill_end);
+    f(res.fill_steps);
+    f(res.fill_wall_time);
   };
   auto seriesVectors = [&](auto&& f) {
     f(res.series_time);
@@ -310,6 +312,8 @@ SeedboxResult runSeedbox(const SeedboxConfig& cfg) {
       if (next == templates.size()) {
         filled = true;
         res.fill_end = sim.time();
+        res.fill_steps = sim.stepCount();
+        res.fill_wall_time = wall_before + elapsed();
       } else if (sim.time() - last_insert > cfg.stall_limit) {
         throw InputError("seedbox: no seed could be placed in the inlet for " + std::to_string(cfg.stall_limit) +
                          " s (" + std::to_string(next) + " of " + std::to_string(templates.size()) +
@@ -451,6 +455,15 @@ nlohmann::json seedboxRecord(const SeedboxConfig& cfg, const SeedboxResult& r) {
   j["settled"] = r.settled;
   j["settle_time_s"] = r.settle_time;
   j["fill_end_s"] = r.fill_end;
+  // Wall time by phase: the fill, then the last seeds' fall and the settling.
+  // (A run stopped before the last seed was generated is all fill.)
+  const bool fill_done = r.fill_steps > 0;
+  const double t_end = r.steps * r.time_step;
+  const double fill_t = fill_done ? r.fill_end : t_end, fill_wall = fill_done ? r.fill_wall_time : r.wall_time;
+  const long fill_n = fill_done ? r.fill_steps : r.steps;
+  j["phases"] = {{"fill", {{"simulated_s", fill_t}, {"steps", fill_n}, {"wall_s", fill_wall}}},
+                 {"fall_and_settle",
+                  {{"simulated_s", t_end - fill_t}, {"steps", r.steps - fill_n}, {"wall_s", r.wall_time - fill_wall}}}};
   j["rest_criterion"] = "sqrt(2 E_kin / M) < rest_speed_m_s after the last seed was generated; E_kin translational + "
                         "rotational, M total seed mass";
   j["rest_speed_m_s"] = cfg.rest_speed;

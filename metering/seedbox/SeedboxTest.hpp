@@ -73,6 +73,10 @@ struct SeedboxResult {
   std::string stop_message;       ///< "stopped at t = ... s with a checkpoint in ..."
   double settle_time = 0.0;       ///< [s] when the rest criterion was met
   double fill_end = 0.0;          ///< [s] when the last seed was generated
+  // Where the wall time went (issue 20): the fill (seeds generated at the
+  // rate) and what follows it (the last seeds' fall and the settling).
+  long fill_steps = 0;            ///< steps until the last seed was generated
+  double fill_wall_time = 0.0;    ///< [s] wall time until then (over resumes)
   long steps = 0;
   double time_step = 0.0;
   double wall_time = 0.0;         ///< [s], summed over the parts of a resumed run

@@ -196,6 +196,17 @@ TEST(Seedbox, SmallDropIsDeterministicAcrossThreadsAndKeepsEverySeedInTheBox) {
   for (const char* k : {"L1_mm", "L2_mm", "settled", "settle_time_s", "seeds", "seeds_by_shape", "steps",
                         "wall_time_s", "features_version", "run_key", "test_key", "rest_criterion"})
     EXPECT_TRUE(j.contains(k)) << k;
+  // Where the wall time went: the two phases add up to the run, and the fill
+  // cannot end before the last seed is due ((N - 1) / rate after the first).
+  const auto& ph = j.at("phases");
+  EXPECT_EQ(ph.at("fill").at("steps").get<long>() + ph.at("fall_and_settle").at("steps").get<long>(), a.steps);
+  EXPECT_NEAR(ph.at("fill").at("wall_s").get<double>() + ph.at("fall_and_settle").at("wall_s").get<double>(),
+              a.wall_time, 1e-9 * a.wall_time);
+  EXPECT_EQ(ph.at("fill").at("simulated_s").get<double>(), a.fill_end);
+  EXPECT_GE(a.fill_end, (a.seeds - 1) / smallDrop(1).rate);
+  EXPECT_GT(ph.at("fall_and_settle").at("steps").get<long>(), 0);
+  EXPECT_GT(a.fill_wall_time, 0.0);
+  EXPECT_LT(a.fill_wall_time, a.wall_time);
   // Another random seed is another run of the same test.
   auto other = smallDrop(1);
   other.seed = 4;
