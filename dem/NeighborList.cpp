@@ -68,6 +68,19 @@ void findPairsCellGrid(const NeighborInput& in, std::vector<SpherePair>& out, in
     std::vector<int32_t> fill(start.begin(), start.end() - 1);
     for (int32_t i = 0; i < n; ++i) sorted[static_cast<size_t>(fill[static_cast<size_t>(cell_of[static_cast<size_t>(i)])]++)] = i;
   }
+  // Centres, radii and bodies in cell order, so that a cell's spheres are
+  // read from contiguous memory in the search below (the same tests on the
+  // same values as isCandidate: the output is the same list).
+  struct CellSphere {
+    Vec3 x;
+    double r;
+    int32_t index, body;
+  };
+  std::vector<CellSphere> cs(static_cast<size_t>(n));
+  for (size_t k = 0; k < cs.size(); ++k) {
+    const auto i = static_cast<size_t>(sorted[k]);
+    cs[k] = {in.x[i], in.radius[i], sorted[k], in.body[i]};
+  }
 
   // Fixed blocks of spheres (independent of the thread count), each with its
   // own output, concatenated in block order: deterministic.
@@ -83,16 +96,21 @@ void findPairsCellGrid(const NeighborInput& in, std::vector<SpherePair>& out, in
     for (int32_t i = b * kBlock; i < end; ++i) {
       js.clear();
       const Vec3& p = in.x[static_cast<size_t>(i)];
+      const double ri = in.radius[static_cast<size_t>(i)];
+      const int32_t bi = in.body[static_cast<size_t>(i)];
       const int64_t cx = coord(p, 0), cy = coord(p, 1), cz = coord(p, 2);
       for (int64_t z = std::max<int64_t>(0, cz - 1); z <= std::min(dim[2] - 1, cz + 1); ++z)
-        for (int64_t y = std::max<int64_t>(0, cy - 1); y <= std::min(dim[1] - 1, cy + 1); ++y)
-          for (int64_t x = std::max<int64_t>(0, cx - 1); x <= std::min(dim[0] - 1, cx + 1); ++x) {
-            const int64_t c = (z * dim[1] + y) * dim[0] + x;
-            for (int32_t k = start[static_cast<size_t>(c)]; k < start[static_cast<size_t>(c + 1)]; ++k) {
-              const int32_t j = sorted[static_cast<size_t>(k)];
-              if (j > i && isCandidate(in, i, j)) js.push_back(j);
-            }
+        for (int64_t y = std::max<int64_t>(0, cy - 1); y <= std::min(dim[1] - 1, cy + 1); ++y) {
+          // The three cells x-1 .. x+1 of a row are contiguous in cell order.
+          const int64_t row = (z * dim[1] + y) * dim[0];
+          const int64_t c0 = row + std::max<int64_t>(0, cx - 1), c1 = row + std::min(dim[0] - 1, cx + 1);
+          for (int32_t k = start[static_cast<size_t>(c0)]; k < start[static_cast<size_t>(c1 + 1)]; ++k) {
+            const CellSphere& q = cs[static_cast<size_t>(k)];
+            if (q.index <= i || q.body == bi) continue;
+            const double c = ri + q.r + in.skin;  // summed as isCandidate sums it
+            if ((p - q.x).squaredNorm() < c * c) js.push_back(q.index);
           }
+        }
       std::sort(js.begin(), js.end());
       for (int32_t j : js) bo.push_back({i, j});
     }
