@@ -467,8 +467,9 @@ void Simulation::computeForces() {
 
   const double dt = dt_;
   // --- 2./3. sphere-sphere and sphere-wall contacts in one parallel region ---
-  // Pairs per sphere of their i side, walls per block of spheres; each sum
-  // has a fixed order, so the results do not depend on the thread count.
+  // Every contact is evaluated on its own (pairs by index, walls per block of
+  // spheres) and written to its own slots, so the results do not depend on
+  // the thread count.
   const auto np = static_cast<int64_t>(im.pairs.size());
   const int32_t nblocks = (ns + kWallBlock - 1) / kWallBlock;
   std::swap(im.wall_blocks, im.wall_blocks_prev);
