@@ -1,18 +1,46 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# One test executable per library folder; each file in tests/<lib>/ is part of it.
+# One test executable per library folder; each file in tests/<lib>/ is part of
+# it, and each links only its own library (and what that one depends on):
+# the dem tests link the dem library alone, the geometry tests geometry and
+# dem, the metering tests everything.
+#
+# Tiers (CTest labels, issue 23): `fast` is every test whose suite name does
+# not end in "Slow" (seconds each, about 2.5 min of test time in all);
+# `slow` is the statistical tests of calibration and diagnosis (*Slow.*,
+# several minutes each). Every test has a TIMEOUT: a hung test fails with
+# its name instead of stopping the suite.
+#   ctest --test-dir build -j2              all tiers (what CI runs)
+#   ctest --test-dir build -j2 -L fast      the fast tier only
+set(SEEDDEM_FAST_TEST_TIMEOUT 300 CACHE STRING "CTest TIMEOUT [s] of each fast-tier test")
+set(SEEDDEM_SLOW_TEST_TIMEOUT 1800 CACHE STRING "CTest TIMEOUT [s] of each slow-tier test")
+
+set(_seeddem_test_lib_dem seeddem::dem)
+set(_seeddem_test_lib_geometry seeddem::geometry)
+set(_seeddem_test_lib_metering seeddem::metering)
+
 foreach(lib dem geometry metering)
   file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/*.cpp)
   if(_srcs)
     add_executable(seeddem_${lib}_tests ${_srcs})
-    target_link_libraries(seeddem_${lib}_tests PRIVATE seeddem::metering GTest::gtest_main seeddem_options)
+    target_link_libraries(seeddem_${lib}_tests PRIVATE ${_seeddem_test_lib_${lib}} GTest::gtest_main seeddem_options)
     target_compile_definitions(seeddem_${lib}_tests PRIVATE
-      SEEDDEM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
-      SEEDDEM_SEEDDEM_EXE="$<TARGET_FILE:seeddem>")
+      SEEDDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+      SEEDDEM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+    if(lib STREQUAL "metering")
+      target_compile_definitions(seeddem_${lib}_tests PRIVATE SEEDDEM_SEEDDEM_EXE="$<TARGET_FILE:seeddem>")
+    endif()
     # Passive OpenMP waiting: ctest -j runs several test processes at once, and
     # spinning threads of oversubscribed processes slow each other down badly.
     gtest_discover_tests(seeddem_${lib}_tests DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-      PROPERTIES LABELS ${lib} ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+      TEST_FILTER "-*Slow.*"
+      PROPERTIES LABELS "fast;${lib}" TIMEOUT ${SEEDDEM_FAST_TEST_TIMEOUT} ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+    gtest_discover_tests(seeddem_${lib}_tests DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+      TEST_FILTER "*Slow.*"
+      PROPERTIES LABELS "slow;${lib}" TIMEOUT ${SEEDDEM_SLOW_TEST_TIMEOUT} ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
   endif()
 endforeach()
+
+# cmake --install into a temporary prefix, the installed seeddem, find_package(seeddem) (issue 24).
+add_subdirectory(install)

@@ -490,7 +490,7 @@ TEST(SeedShapes, SampledFactorsFollowTheFittedNormals) {
   }
 }
 
-TEST(SeedShapes, ThousandSampledSeedsAreFastAndOnTarget) {
+TEST(SeedShapes, ThousandSampledSeedsAreOnTarget) {
   // The 43:12:10 mix of the paper's mixed tests; this is also the timing
   // quoted in docs/seeds.md.
   Rng rng(958);
@@ -525,9 +525,8 @@ TEST(SeedShapes, ThousandSampledSeedsAreFastAndOnTarget) {
   // -3 sd, W2 at +3 sd) need up to 24 (docs/seeds.md).
   EXPECT_LE(max_spheres, 24u);
   EXPECT_LE(spheres, 15u * 1000u);
-  // The requirement is "well under 1 s" optimised on one core; the bound
-  // here is loose so that unoptimised or sanitizer builds still pass.
-  EXPECT_LT(seconds, 20.0);
+  // The requirement is "well under 1 s" optimised on one core: the time is
+  // printed above, not asserted (no test depends on a wall-clock threshold).
 }
 
 }  // namespace

@@ -417,7 +417,7 @@ TEST(ReposeAngle, WritesOnePngPerViewWithSilhouetteBoundaryAndLines) {
   fs::remove_all(dir);
 }
 
-TEST(ReposeAngle, ThousandSeedSizedPileIsFast) {
+TEST(ReposeAngle, ThousandSeedSizedPileOfFifteenThousandSpheres) {
   // About the size of a 1000-seed pile of horse-tooth clumps (~15 sub-
   // spheres of 2.6 mm radius each): H 45 mm, 25 deg, 2.6 mm spheres.
   const double H = 0.045, rad = 2.6e-3;
@@ -436,8 +436,7 @@ TEST(ReposeAngle, ThousandSeedSizedPileIsFast) {
   print("15000 spheres, 25 deg, r 2.6 mm", r);
   std::printf("[repose] 15000 spheres, K 8, p 0.25 mm: %.3f s (%d x %d px per view)\n", t, r.views[0].width,
               r.views[0].height);
-  EXPECT_NEAR(r.angle_deg, 25.0, 1.0);
-  EXPECT_LT(t, 5.0);  // generous: ~0.1 s in Release; sanitizer builds are slower
+  EXPECT_NEAR(r.angle_deg, 25.0, 1.0);  // the time is printed, not asserted (issue 23)
 }
 
 TEST(ReposeAngle, RemeasuringStoredProfilesWithAnotherBandEqualsMeasuringTheStateWithIt) {
