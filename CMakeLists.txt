@@ -15,6 +15,8 @@ option(SEEDDEM_WERROR "Treat warnings as errors (CI)" OFF)
 option(SEEDDEM_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
 option(SEEDDEM_NATIVE "Compile for the host CPU (-march=native)" OFF)
 
+include(GNUInstallDirs)
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 
@@ -35,6 +37,10 @@ endif()
 add_subdirectory(dem)
 add_subdirectory(geometry)
 add_subdirectory(metering)
+
+# cmake --install: the executables, the data files, the dem/geometry
+# libraries with their headers and a CMake package config (README, "Install").
+include(cmake/SeeddemInstall.cmake)
 
 if(SEEDDEM_BUILD_TESTS)
   enable_testing()

@@ -1,5 +1,10 @@
 file(GLOB SEEDDEM_DEM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(seeddem_dem STATIC ${SEEDDEM_DEM_SOURCES})
 add_library(seeddem::dem ALIAS seeddem_dem)
-target_include_directories(seeddem_dem PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(seeddem_dem PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE seeddem_options)
+# Installed as seeddem::dem (cmake/SeeddemInstall.cmake): headers in
+# include/seeddem/dem/, so that `#include "dem/Simulation.hpp"` reads the same
+# in the build tree and for a find_package(seeddem) consumer.
+set_target_properties(seeddem_dem PROPERTIES EXPORT_NAME dem)
+target_include_directories(seeddem_dem PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/seeddem>)
+target_link_libraries(seeddem_dem PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE $<BUILD_INTERFACE:seeddem_options>)

@@ -24,8 +24,17 @@ else()
 endif()
 add_library(seeddem::geometry ALIAS seeddem_geometry)
 if(SEEDDEM_GEOMETRY_SOURCES)
-  target_include_directories(seeddem_geometry PUBLIC ${PROJECT_SOURCE_DIR})
-  target_link_libraries(seeddem_geometry PUBLIC seeddem::dem assimp::assimp PRIVATE seeddem_bullet64 seeddem_options)
+  # Installed as seeddem::geometry (cmake/SeeddemInstall.cmake), headers in include/seeddem/geometry/.
+  # Bullet is private (no public header includes it), but a static library's
+  # consumer links it: in the build tree through seeddem_bullet64, installed
+  # through seeddem::bullet64, which seeddemConfig.cmake defines from the
+  # float64 libraries it finds on the consumer's system.
+  set_target_properties(seeddem_geometry PROPERTIES EXPORT_NAME geometry)
+  target_include_directories(seeddem_geometry PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                                                     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/seeddem>)
+  target_link_libraries(seeddem_geometry PUBLIC seeddem::dem assimp::assimp
+                        PRIVATE $<BUILD_INTERFACE:seeddem_bullet64> $<BUILD_INTERFACE:seeddem_options>)
+  target_link_libraries(seeddem_geometry INTERFACE $<INSTALL_INTERFACE:$<LINK_ONLY:seeddem::bullet64>>)
 
   # Regenerates meshes/ from the generator defaults:
   #   seeddem_generate_meshes [<meshes-dir>]   (default: the source tree's meshes/)

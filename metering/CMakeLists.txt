@@ -1,4 +1,13 @@
 find_package(HDF5 REQUIRED COMPONENTS CXX)
+
+# Where an installed seeddem finds its data, relative to the folder of the
+# executable: bin/ -> ../share/seeddem with the default install dirs. Relative,
+# so that the installed tree can be moved (cmake --install --prefix anywhere).
+if(IS_ABSOLUTE "${CMAKE_INSTALL_BINDIR}" OR IS_ABSOLUTE "${CMAKE_INSTALL_DATADIR}")
+  file(RELATIVE_PATH SEEDDEM_INSTALL_DATA_REL "${CMAKE_INSTALL_FULL_BINDIR}" "${CMAKE_INSTALL_FULL_DATADIR}/seeddem")
+else()
+  file(RELATIVE_PATH SEEDDEM_INSTALL_DATA_REL "/prefix/${CMAKE_INSTALL_BINDIR}" "/prefix/${CMAKE_INSTALL_DATADIR}/seeddem")
+endif()
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(spdlog REQUIRED)
@@ -16,9 +25,14 @@ target_link_libraries(seeddem_metering
   PUBLIC seeddem::geometry seeddem::dem ${HDF5_LIBRARIES} ${HDF5_CXX_LIBRARIES}
          tomlplusplus::tomlplusplus spdlog::spdlog nlohmann_json::nlohmann_json PNG::PNG
   PRIVATE seeddem_options)
+# SEEDDEM_SOURCE_DIR / SEEDDEM_BUILD_DIR: only metering/io/DataPath.cpp reads
+# them, for an executable that runs inside this build tree (an installed one
+# finds its data relative to itself; docs/usage.md, "Data files"). Public for
+# the tests, which read the source tree's files by this name.
 target_compile_definitions(seeddem_metering PUBLIC ${HDF5_DEFINITIONS}
   SEEDDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  PRIVATE SEEDDEM_VERSION="${PROJECT_VERSION}")
+  PRIVATE SEEDDEM_VERSION="${PROJECT_VERSION}" SEEDDEM_BUILD_DIR="${PROJECT_BINARY_DIR}"
+          SEEDDEM_INSTALL_DATA_REL="${SEEDDEM_INSTALL_DATA_REL}")
 
 # The git commit of the build, for the run records (metering/Version.cpp):
 # regenerated at every build, rewritten only when it changes.

@@ -5,6 +5,7 @@
 #include "metering/experiment/RestCriterion.hpp"
 #include "metering/experiment/SeedMix.hpp"
 #include "metering/experiment/TimeStepProbe.hpp"
+#include "metering/io/DataPath.hpp"
 #include "metering/io/ParseNumber.hpp"
 
 #include "dem/BinaryIO.hpp"
@@ -47,7 +48,6 @@ bool inTube(const Vec3& x, double tube_inner_radius, double tube_bottom) {
   return x.head<2>().norm() < tube_inner_radius && x.z() > tube_bottom;
 }
 
-std::filesystem::path sourcePath(const char* rel) { return std::filesystem::path(SEEDDEM_SOURCE_DIR) / rel; }
 
 /// Seed shapes in insertion order: exact counts by largest remainder, shuffled.
 std::vector<dem::SeedShape> shapeSequence(const ReposeConfig& cfg, dem::Rng& rng) {
@@ -78,7 +78,7 @@ void setRolling(dem::MaterialTable& m, const std::string& a, const std::string& 
 }  // namespace
 
 dem::MaterialTable reposeMaterials(const ReposeConfig& cfg) {
-  dem::MaterialTable mt = loadMaterials(cfg.params.empty() ? sourcePath("metering/params/paper.toml") : cfg.params);
+  dem::MaterialTable mt = loadMaterials(cfg.params.empty() ? dataFile("metering/params/paper.toml") : cfg.params);
   const char* shape_names[3] = {"horse-tooth", "prism", "spherical"};
   // The seed materials this run can use: a "sphere" run only the spherical
   // seeds', a single shape its own, a mix those of positive weight.
@@ -215,7 +215,7 @@ ReposeResult runRepose(const ReposeConfig& cfg) {
   const int plexi = mt.index("plexiglass");
   WallSpec tube;
   tube.type = WallSpec::Type::Mesh;
-  tube.file = cfg.cylinder.empty() ? sourcePath("meshes/repose/cylinder.stl") : cfg.cylinder;
+  tube.file = cfg.cylinder.empty() ? dataFile("meshes/repose/cylinder.stl") : cfg.cylinder;
   tube.material = plexi;
   tube.where = "repose cylinder";
   sim.addWall(std::make_unique<dem::PlaneWall>(Vec3::Zero(), Vec3::UnitZ(), plexi));
@@ -720,7 +720,7 @@ bool liftCanEnd(const TubeCount& c, bool tube_clear, int carried_limit, double t
 std::string reposeScenario(const ReposeConfig& c) {
   nlohmann::json k;
   k["materials"] = textDigest(materialsText(c));
-  k["tube_mesh"] = fileDigest(c.cylinder.empty() ? sourcePath("meshes/repose/cylinder.stl") : c.cylinder);
+  k["tube_mesh"] = fileDigest(c.cylinder.empty() ? dataFile("meshes/repose/cylinder.stl") : c.cylinder);
   k["tube_inner_radius_m"] = c.tube_inner_radius;
   k["fill_m"] = {c.fill_bottom, c.fill_top};
   k["rate_per_s"] = c.rate;
@@ -770,9 +770,8 @@ std::string reposeRunKey(const ReposeConfig& c) {
   k["angle"] = {c.angle.azimuths, c.angle.pixel, c.angle.band_low, c.angle.band_high, c.angle.min_points,
                 c.angle.min_height_diameters};
   // Input files by content (FNV-1a 64 of the bytes).
-  const auto src = std::filesystem::path(SEEDDEM_SOURCE_DIR);
-  k["params"] = fileDigest(c.params.empty() ? src / "metering/params/paper.toml" : c.params);
-  k["cylinder"] = fileDigest(c.cylinder.empty() ? src / "meshes/repose/cylinder.stl" : c.cylinder);
+  k["params"] = fileDigest(c.params.empty() ? dataFile("metering/params/paper.toml") : c.params);
+  k["cylinder"] = fileDigest(c.cylinder.empty() ? dataFile("meshes/repose/cylinder.stl") : c.cylinder);
   k["tube_inner_radius"] = c.tube_inner_radius;
   // Only for the sphere shape, so that every other run's key stays as it was.
   if (const auto d = sphereDiameter(c)) k["sphere_diameter"] = *d;

@@ -20,6 +20,7 @@
 #include "metering/Scenario.hpp"
 #include "metering/Version.hpp"
 #include "metering/app/Commands.hpp"
+#include "metering/io/DataPath.hpp"
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -280,6 +281,7 @@ int main(int argc, char** argv) {
   const metering::app::Subcommand compare_cmd = metering::app::addCompareCommand(app);
   const metering::app::Subcommand diagnose_cmd = metering::app::addDiagnoseCommand(app);
   const metering::app::Subcommand synthesize_cmd = metering::app::addSynthesizeCommand(app);
+  const metering::app::Subcommand data_dir_cmd = metering::app::addDataDirCommand(app);
 
   CLI11_PARSE(app, argc, argv);
   try {
@@ -287,6 +289,7 @@ int main(int argc, char** argv) {
     if (compare_cmd.selected()) return compare_cmd.run();
     if (diagnose_cmd.selected()) return diagnose_cmd.run();
     if (synthesize_cmd.selected()) return synthesize_cmd.run();
+    if (data_dir_cmd.selected()) return data_dir_cmd.run();
     if (*run) {
       const metering::Scenario s = metering::loadScenario(scenario_file);
       metering::RunOptions opt;
@@ -373,7 +376,7 @@ int main(int argc, char** argv) {
       {
         // The calibrated pair must exist in the parameter file before hours of runs.
         const auto mt = metering::loadMaterials(cc.base.params.empty()
-                                                    ? std::filesystem::path(SEEDDEM_SOURCE_DIR) / "metering/params/paper.toml"
+                                                    ? metering::dataFile("metering/params/paper.toml")
                                                     : cc.base.params);
         if (!mt.find(pa) || !mt.find(pb) || !mt.hasPair(mt.index(pa), mt.index(pb)))
           throw dem::InputError("calibrate: the parameter file has no pair " + pa + ":" + pb);
@@ -482,7 +485,7 @@ int main(int argc, char** argv) {
                       pb.c_str(), inv.mu_r, inv.low, inv.high, cc.measured.mean, cc.measured.sd, cc.measured.n,
                       clump_note);
         const auto src = cc.base.params.empty()
-                             ? std::filesystem::path(SEEDDEM_SOURCE_DIR) / "metering/params/paper.toml"
+                             ? metering::dataFile("metering/params/paper.toml")
                              : cc.base.params;
         metering::writeCalibratedParams(src, cal_params_out, pa, pb, inv.mu_r, note);
         std::printf("wrote %s\n", cal_params_out.c_str());

@@ -23,5 +23,7 @@ Subcommand addCompareCommand(CLI::App& parent);
 Subcommand addDiagnoseCommand(CLI::App& parent);
 /// `seeddem synthesize`: measured data with hidden effects, for tests (docs/diagnosis.md).
 Subcommand addSynthesizeCommand(CLI::App& parent);
+/// `seeddem data-dir`: the folder of the shipped data files (metering/io/DataPath.hpp).
+Subcommand addDataDirCommand(CLI::App& parent);
 
 }  // namespace seeddem::metering::app

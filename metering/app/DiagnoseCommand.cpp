@@ -2,6 +2,7 @@
 #include "dem/Types.hpp"
 #include "metering/app/Commands.hpp"
 #include "metering/diagnosis/Diagnose.hpp"
+#include "metering/io/DataPath.hpp"
 
 #include <cstdio>
 #include <fstream>
@@ -67,7 +68,7 @@ Subcommand addDiagnoseCommand(CLI::App& parent) {
   c.run = [o]() -> int {
     if (o->list) {
       const auto base = diagnosis::loadModel(o->measured.empty()
-                                                 ? std::filesystem::path(SEEDDEM_SOURCE_DIR) / "metering/params/paper.toml"
+                                                 ? metering::dataFile("metering/params/paper.toml")
                                                  : diagnosis::loadMeasuredData(o->measured).params);
       std::cout << diagnosis::catalogueText(diagnosis::catalogue(base));
       return 0;

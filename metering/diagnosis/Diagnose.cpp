@@ -6,6 +6,7 @@
 #include "metering/Statistics.hpp"
 #include "metering/SvgPlot.hpp"
 #include "metering/experiment/SeedMix.hpp"
+#include "metering/io/DataPath.hpp"
 #include "metering/io/ParseNumber.hpp"
 
 #include <Eigen/Dense>
@@ -1178,10 +1179,12 @@ std::string synthesize(const MeasuredData& tmpl, const SynthesizeOptions& opt) {
       throw InputError(fmt::format("synthesize: {}: only {} of {} tests gave every observable in {} attempts ({})",
                                    ex.name, got, R, attempts, last_why));
   }
-  // The parameter file as the template names it (relative to the source tree where it lies there).
+  // The parameter file as the template names it (relative to the data directory where it lies there).
   std::string params = std::filesystem::absolute(tmpl.params).lexically_normal().string();
-  const std::string src = std::filesystem::path(SEEDDEM_SOURCE_DIR).lexically_normal().string() + "/";
-  if (params.rfind(src, 0) == 0) params = params.substr(src.size());
+  if (const auto data = findDataDir()) {
+    const std::string src = data->lexically_normal().string() + "/";
+    if (params.rfind(src, 0) == 0) params = params.substr(src.size());
+  }
   return measuredText(tmpl, values, params);
 }
 

@@ -1,6 +1,7 @@
 #include "metering/diagnosis/MeasuredData.hpp"
 
 #include "dem/Types.hpp"
+#include "metering/io/DataPath.hpp"
 #include "metering/io/TomlReader.hpp"
 
 #include <fmt/format.h>
@@ -45,7 +46,9 @@ std::filesystem::path resolvePath(const std::filesystem::path& measured_file, co
   const std::filesystem::path path(p);
   if (path.is_absolute()) return path;
   const auto dir = measured_file.parent_path();
-  for (const auto& base : {dir, std::filesystem::current_path(), std::filesystem::path(SEEDDEM_SOURCE_DIR)})
+  std::vector<std::filesystem::path> bases{dir, std::filesystem::current_path()};
+  if (const auto data = findDataDir()) bases.push_back(*data);  // a shipped parameter file by its data path
+  for (const auto& base : bases)
     if (std::filesystem::exists(base / path)) return base / path;
   return dir / path;
 }

@@ -14,6 +14,7 @@
 #include "metering/experiment/CoreShare.hpp"
 #include "metering/experiment/RestCriterion.hpp"
 #include "metering/experiment/TimeStepProbe.hpp"
+#include "metering/io/DataPath.hpp"
 #include "metering/seedbox/SeedboxPicture.hpp"
 
 #include <spdlog/spdlog.h>
@@ -36,12 +37,11 @@ namespace {
 /// First string of a seed-box restart file (--checkpoint).
 const std::string kCheckpointMagic = "seeddem seedbox checkpoint 1";
 
-std::filesystem::path sourcePath(const char* rel) { return std::filesystem::path(SEEDDEM_SOURCE_DIR) / rel; }
 std::filesystem::path devicePath(const SeedboxConfig& c) {
-  return c.device.empty() ? sourcePath("meshes/seed_meter/device.toml") : c.device;
+  return c.device.empty() ? dataFile("meshes/seed_meter/device.toml") : c.device;
 }
 std::filesystem::path paramsPath(const SeedboxConfig& c) {
-  return c.params.empty() ? sourcePath("metering/params/paper.toml") : c.params;
+  return c.params.empty() ? dataFile("metering/params/paper.toml") : c.params;
 }
 
 void positiveFinite(double v, const char* what) {
