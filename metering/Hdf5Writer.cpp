@@ -175,11 +175,21 @@ constexpr const char* kXdmfFooter =
     "  </Domain>\n"
     "</Xdmf>\n";
 
+/// "dir/run.partial.h5" for "dir/run.h5" (and "run.partial" for "run").
+std::string partialName(const std::string& p) {
+  fs::path f(p);
+  const std::string ext = f.extension().string();
+  f.replace_extension();
+  return f.string() + ".partial" + ext;
+}
+
 }  // namespace
 
 struct Hdf5Writer::Impl {
-  std::string path, xmf_path;
-  std::string h5_ref;  ///< XML-escaped file name of the .h5, relative to the .xmf
+  std::string path, xmf_path;  ///< final names
+  std::string part_path, xmf_part;  ///< where the files are written until close()
+  std::string h5_ref;        ///< XML-escaped file name of the partial .h5, relative to the .xmf
+  std::string h5_ref_final;  ///< the same for the final .h5
   OutputOptions opt;
   hsize_t n = 0;
   hsize_t t = 0;        ///< frames written
@@ -201,7 +211,7 @@ struct Hdf5Writer::Impl {
 
   ~Impl() {
     try {
-      close();
+      close(false);
     } catch (const std::exception& e) {
       std::cerr << "seeddem: error while closing output '" << path << "': " << e.what() << '\n';
     }
@@ -277,18 +287,18 @@ struct Hdf5Writer::Impl {
   // --- XDMF ---------------------------------------------------------------
 
   /// `rows` = the first dimension the HDF5 series has when this text is read.
-  void appendSlab(std::string& s, const char* dataset, hsize_t frame, hsize_t rows) const {
+  void appendSlab(std::string& s, const char* dataset, hsize_t frame, hsize_t rows, const std::string& ref) const {
     const std::string ns = std::to_string(n);
     s += "          <DataItem ItemType=\"HyperSlab\" Dimensions=\"1 " + ns + " 3\" Type=\"HyperSlab\">\n";
     s += "            <DataItem Dimensions=\"3 3\" NumberType=\"Int\" Format=\"XML\">" +
          std::to_string(frame) + " 0 0  1 1 1  1 " + ns + " 3</DataItem>\n";
     s += "            <DataItem Dimensions=\"" + std::to_string(rows) + " " + ns +
-         " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" + h5_ref + ":/bodies/" + dataset +
+         " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" + ref + ":/bodies/" + dataset +
          "</DataItem>\n";
     s += "          </DataItem>\n";
   }
 
-  std::string xdmfGrid(hsize_t frame, double t_frame, hsize_t rows) const {
+  std::string xdmfGrid(hsize_t frame, double t_frame, hsize_t rows, const std::string& ref) const {
     const std::string ns = std::to_string(n);
     std::array<char, 16> name{};
     std::snprintf(name.data(), name.size(), "frame_%06llu", static_cast<unsigned long long>(frame));
@@ -299,41 +309,44 @@ struct Hdf5Writer::Impl {
     s += "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" + ns +
          "\" NodesPerElement=\"1\"/>\n";
     s += "        <Geometry GeometryType=\"XYZ\">\n";
-    appendSlab(s, "position", frame, rows);
+    appendSlab(s, "position", frame, rows, ref);
     s += "        </Geometry>\n";
     for (const char* v : {"velocity", "angular_velocity"}) {
       s += "        <Attribute Name=\"" + std::string(v) + "\" AttributeType=\"Vector\" Center=\"Node\">\n";
-      appendSlab(s, v, frame, rows);
+      appendSlab(s, v, frame, rows, ref);
       s += "        </Attribute>\n";
     }
     s += "        <Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\">\n";
     s += "          <DataItem Dimensions=\"" + ns + "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" +
-         h5_ref + ":/bodies/radius</DataItem>\n";
+         ref + ":/bodies/radius</DataItem>\n";
     s += "        </Attribute>\n";
     s += "        <Attribute Name=\"template\" AttributeType=\"Scalar\" Center=\"Node\">\n";
     s += "          <DataItem Dimensions=\"" + ns + "\" NumberType=\"Int\" Precision=\"4\" Format=\"HDF\">" +
-         h5_ref + ":/bodies/template</DataItem>\n";
+         ref + ":/bodies/template</DataItem>\n";
     s += "        </Attribute>\n";
     s += "      </Grid>\n";
     return s;
   }
 
+  /// Writes the partial companion with the frames written so far (none for
+  /// a new file, those kept for a resumed one).
   void startXdmf() {
     errno = 0;
-    xmf.open(xmf_path, std::ios::out | std::ios::trunc | std::ios::binary);
+    xmf.open(xmf_part, std::ios::out | std::ios::trunc | std::ios::binary);
     if (!xmf) {
       const int err = errno;
-      throw dem::InputError("cannot create output file '" + xmf_path + "'" +
+      throw dem::InputError("cannot create output file '" + xmf_part + "'" +
                             (err != 0 ? std::string(": ") + std::strerror(err) : std::string()));
     }
     xmf << kXdmfHeader;
+    for (hsize_t k = 0; k < t; ++k) xmf << xdmfGrid(k, times[k], t, h5_ref);
     xmf_footer_at = static_cast<std::streamoff>(xmf.tellp());
     xmf << kXdmfFooter << std::flush;
-    if (!xmf) throw dem::InputError("cannot write output file '" + xmf_path + "'");
+    if (!xmf) throw dem::InputError("cannot write output file '" + xmf_part + "'");
     // Reopen read/write so later frames can overwrite the footer in place.
     xmf.close();
-    xmf.open(xmf_path, std::ios::in | std::ios::out | std::ios::binary);
-    if (!xmf) throw dem::InputError("cannot reopen output file '" + xmf_path + "'");
+    xmf.open(xmf_part, std::ios::in | std::ios::out | std::ios::binary);
+    if (!xmf) throw dem::InputError("cannot reopen output file '" + xmf_part + "'");
   }
 
   /// Replaces the footer by the new grid plus the footer: O(1) per frame, and
@@ -342,21 +355,22 @@ struct Hdf5Writer::Impl {
   void appendXdmfFrame() {
     const hsize_t k = t - 1;
     xmf.seekp(xmf_footer_at);
-    xmf << xdmfGrid(k, times.back(), t);
+    xmf << xdmfGrid(k, times.back(), t, h5_ref);
     xmf_footer_at = static_cast<std::streamoff>(xmf.tellp());
     xmf << kXdmfFooter << std::flush;
-    if (!xmf) throw std::runtime_error("cannot write output file '" + xmf_path + "'");
+    if (!xmf) throw std::runtime_error("cannot write output file '" + xmf_part + "'");
   }
 
-  /// Rewrites the .xmf with the final frame count in every HDF DataItem, via
-  /// a temporary file and a rename so the old file survives a failure here.
+  /// Writes the final .xmf (the final .h5 name and frame count in every HDF
+  /// DataItem) via a temporary file and a rename, so the old file survives
+  /// a failure here, and removes the partial one.
   void finalizeXdmf() {
     xmf.close();
     const std::string tmp = xmf_path + ".tmp";
     {
       std::ofstream out(tmp, std::ios::out | std::ios::trunc | std::ios::binary);
       out << kXdmfHeader;
-      for (hsize_t k = 0; k < t; ++k) out << xdmfGrid(k, times[k], t);
+      for (hsize_t k = 0; k < t; ++k) out << xdmfGrid(k, times[k], t, h5_ref_final);
       out << kXdmfFooter;
       out.flush();
       if (!out) throw std::runtime_error("cannot write output file '" + tmp + "'");
@@ -364,14 +378,21 @@ struct Hdf5Writer::Impl {
     std::error_code ec;
     fs::rename(tmp, xmf_path, ec);
     if (ec) throw std::runtime_error("cannot rename '" + tmp + "' to '" + xmf_path + "': " + ec.message());
+    fs::remove(xmf_part, ec);
   }
 
-  void close() {
+  /// complete: mark the file complete and give the pair their final names;
+  /// otherwise only close the handles (the partial files stay as they are).
+  void close(bool complete) {
     if (!open) return;
     open = false;  // idempotent even if something below fails
     {
       QuietHdf5Errors quiet;
       try {
+        if (complete) {
+          const long long one = 1;
+          file->openAttribute("complete").write(H5::PredType::NATIVE_LLONG, &one);
+        }
         file->flush(H5F_SCOPE_LOCAL);
         // Close every dataset first: with HDF5's default "weak" close degree
         // the file (and its lock) would otherwise stay open until they go.
@@ -385,7 +406,32 @@ struct Hdf5Writer::Impl {
         ioFailure("closing the file", e);
       }
     }
+    if (!complete) {
+      if (xmf.is_open()) xmf.close();
+      return;
+    }
+    std::error_code ec;
+    fs::rename(part_path, path, ec);
+    if (ec) throw std::runtime_error("cannot rename '" + part_path + "' to '" + path + "': " + ec.message());
     if (opt.xdmf) finalizeXdmf();
+  }
+
+  /// The file names and checks shared by a new and a resumed writer.
+  void setNames(std::string p) {
+    path = std::move(p);
+    part_path = partialName(path);
+    if (opt.xdmf) {
+      if (fs::path(path).extension() == ".xmf") {
+        throw dem::InputError("output file '" + path +
+                              "' ends in .xmf, which is the name of its XDMF companion; use .h5");
+      }
+      xmf_path = fs::path(path).replace_extension(".xmf").string();
+      xmf_part = fs::path(part_path).replace_extension(".xmf").string();
+      h5_ref = xmlEscape(fs::path(part_path).filename().string());
+      h5_ref_final = xmlEscape(fs::path(path).filename().string());
+    }
+    checkTarget(path);
+    if (opt.xdmf) checkTarget(xmf_path);
   }
 };
 
@@ -399,35 +445,27 @@ Hdf5Writer::Hdf5Writer(std::string path, std::span<const double> radius,
   if (radius.empty()) throw std::invalid_argument("Hdf5Writer: no bodies to write");
 
   Impl& m = *impl_;
-  m.path = std::move(path);
   m.opt = opt;
   m.n = radius.size();
-  if (opt.xdmf) {
-    if (fs::path(m.path).extension() == ".xmf") {
-      throw dem::InputError("output file '" + m.path +
-                            "' ends in .xmf, which is the name of its XDMF companion; use .h5");
-    }
-    m.xmf_path = fs::path(m.path).replace_extension(".xmf").string();
-    m.h5_ref = xmlEscape(fs::path(m.path).filename().string());
-  }
-
-  checkTarget(m.path);
-  if (opt.xdmf) checkTarget(m.xmf_path);
+  m.setNames(std::move(path));
 
   QuietHdf5Errors quiet;
   try {
     // Default file access (earliest library format, superblock v0): such a
     // file has no "open for writing" flag, so after a crash it opens without
     // h5clear. Do not switch to libver "latest" without revisiting that.
-    m.file.emplace(m.path, H5F_ACC_TRUNC);
+    m.file.emplace(m.part_path, H5F_ACC_TRUNC);
   } catch (const H5::Exception& e) {
-    const std::string why = osReason(m.path);
-    throw dem::InputError("cannot create HDF5 output file '" + m.path + "': " +
+    const std::string why = osReason(m.part_path);
+    throw dem::InputError("cannot create HDF5 output file '" + m.part_path + "': " +
                           (why.empty() ? e.getDetailMsg() : why));
   }
   m.open = true;
   try {
     m.createLayout(radius, body_template);
+    const long long zero = 0;  // set to 1 by close()
+    m.file->createAttribute("complete", H5::PredType::STD_I64LE, H5::DataSpace(H5S_SCALAR))
+        .write(H5::PredType::NATIVE_LLONG, &zero);
     m.file->flush(H5F_SCOPE_LOCAL);
   } catch (const H5::Exception& e) {
     m.ioFailure("creating the layout", e);
@@ -545,10 +583,118 @@ void Hdf5Writer::writeFrame(const OutputFrame& f) {
 }
 
 void Hdf5Writer::close() {
-  if (impl_) impl_->close();
+  if (impl_) impl_->close(true);
+}
+
+std::string Hdf5Writer::partialPath(const std::string& path) { return partialName(path); }
+
+Hdf5Writer Hdf5Writer::resume(std::string path, std::size_t bodies, std::size_t frames, std::size_t contact_rows,
+                              OutputOptions opt) {
+  Hdf5Writer w;
+  w.impl_ = std::make_unique<Impl>();
+  Impl& m = *w.impl_;
+  m.opt = opt;
+  m.n = bodies;
+  m.setNames(std::move(path));
+  const std::string& p = m.part_path;
+  const auto refuse = [&](const std::string& why) -> void {
+    throw dem::InputError("cannot continue the output '" + p + "': " + why);
+  };
+  std::error_code ec;
+  if (!fs::exists(p, ec))
+    refuse(fs::exists(m.path, ec) ? "it is missing, and '" + m.path + "' is complete (the run had finished)"
+                                  : "it is missing (moved or deleted?); start the run again without --resume");
+  QuietHdf5Errors quiet;
+  try {
+    m.file.emplace(p, H5F_ACC_RDWR);
+  } catch (const H5::Exception& e) {
+    refuse("HDF5 cannot open it for writing (" + e.getDetailMsg() + ")");
+  }
+  m.open = true;
+  const auto readLong = [&](const char* name) {
+    long long v = -1;
+    if (!m.file->attrExists(name)) refuse(std::string("it has no attribute '") + name + "'");
+    m.file->openAttribute(name).read(H5::PredType::NATIVE_LLONG, &v);
+    return v;
+  };
+  const auto series = [&](const char* name) {
+    if (!H5Lexists(m.file->getId(), name, H5P_DEFAULT) ||
+        H5Oexists_by_name(m.file->getId(), name, H5P_DEFAULT) <= 0)
+      refuse(std::string("it has no dataset ") + name);
+    return m.file->openDataSet(name);
+  };
+  /// Shrinks the first dimension of `ds` to `rows`, after checking it holds that many.
+  const auto keep = [&](H5::DataSet& ds, hsize_t rows, const char* name) {
+    H5::DataSpace sp = ds.getSpace();
+    std::array<hsize_t, 3> dims{};
+    sp.getSimpleExtentDims(dims.data());
+    if (dims[0] < rows)
+      refuse(std::string(name) + " has " + std::to_string(dims[0]) + " rows, the checkpoint expects " +
+             std::to_string(rows));
+    dims[0] = rows;
+    if (H5Dset_extent(ds.getId(), dims.data()) < 0) refuse(std::string("cannot shorten ") + name);
+  };
+  try {
+    {
+      const H5::Attribute fa = m.file->openAttribute("format");
+      std::string format;
+      fa.read(fa.getStrType(), format);
+      if (format != kFormatName) refuse("it is not a seeddem trajectory");
+    }
+    if (readLong("complete") != 0) refuse("it is marked complete");
+    m.time = series("/time");
+    m.pos = series("/bodies/position");
+    m.vel = series("/bodies/velocity");
+    m.omega = series("/bodies/angular_velocity");
+    m.quat = series("/bodies/orientation");
+    m.ekin = series("/energy/kinetic");
+    m.epot = series("/energy/potential");
+    {
+      std::array<hsize_t, 3> dims{};
+      m.pos.getSpace().getSimpleExtentDims(dims.data());
+      if (dims[1] != m.n)
+        refuse("it has " + std::to_string(dims[1]) + " bodies, the run " + std::to_string(m.n));
+    }
+    if (opt.contacts) {
+      m.c_offset = series("/contacts/offset");
+      m.c_count = series("/contacts/count");
+      m.c_a = series("/contacts/body_a");
+      m.c_b = series("/contacts/body_b");
+      m.c_overlap = series("/contacts/overlap");
+      m.c_fn = series("/contacts/normal_force");
+      m.c_ft = series("/contacts/tangential_force");
+    }
+    const hsize_t t = frames;
+    for (auto [ds, name] : {std::pair{&m.time, "/time"}, {&m.pos, "/bodies/position"}, {&m.vel, "/bodies/velocity"},
+                            {&m.omega, "/bodies/angular_velocity"}, {&m.quat, "/bodies/orientation"},
+                            {&m.ekin, "/energy/kinetic"}, {&m.epot, "/energy/potential"}})
+      keep(*ds, t, name);
+    if (opt.contacts) {
+      keep(m.c_offset, t, "/contacts/offset");
+      keep(m.c_count, t, "/contacts/count");
+      for (auto [ds, name] : {std::pair{&m.c_a, "/contacts/body_a"}, {&m.c_b, "/contacts/body_b"},
+                              {&m.c_overlap, "/contacts/overlap"}, {&m.c_fn, "/contacts/normal_force"},
+                              {&m.c_ft, "/contacts/tangential_force"}})
+        keep(*ds, contact_rows, name);
+    }
+    m.times.resize(t);
+    if (t > 0) {
+      const H5::DataSpace fs_t = m.time.getSpace();
+      const H5::DataSpace ms(1, &t);
+      m.time.read(m.times.data(), H5::PredType::NATIVE_DOUBLE, ms, fs_t);
+    }
+    m.file->flush(H5F_SCOPE_LOCAL);
+  } catch (const H5::Exception& e) {
+    refuse("reading it failed (" + e.getDetailMsg() + ")");
+  }
+  m.t = frames;
+  m.m_total = contact_rows;
+  if (opt.xdmf) m.startXdmf();
+  return w;
 }
 
 std::size_t Hdf5Writer::frames() const { return impl_ ? static_cast<std::size_t>(impl_->t) : 0; }
+std::size_t Hdf5Writer::contactRows() const { return impl_ ? static_cast<std::size_t>(impl_->m_total) : 0; }
 std::size_t Hdf5Writer::bodies() const { return impl_ ? static_cast<std::size_t>(impl_->n) : 0; }
 
 const std::string& Hdf5Writer::path() const {

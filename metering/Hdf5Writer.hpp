@@ -34,6 +34,13 @@ struct OutputOptions {
 
 using AttributeValue = std::variant<double, long long, std::string>;
 
+/// Writing goes to a partial file beside the output ("run.h5" is written as
+/// "run.partial.h5", its companion as "run.partial.xmf"), whose root
+/// attribute "complete" is 0; close() sets it to 1 and renames the pair to
+/// their final names. So a file another program holds open (ParaView, h5py)
+/// is never truncated under it, only replaced at the end, and a run that
+/// stops early (killed, failed) leaves the partial file: readable, with every
+/// frame written so far, and marked incomplete.
 class Hdf5Writer {
  public:
   /// Format tag written as root attributes "format" / "format_version"; bump
@@ -41,8 +48,8 @@ class Hdf5Writer {
   static constexpr const char* kFormatName = "seeddem-trajectory";
   static constexpr long long kFormatVersion = 1;
 
-  /// Creates (or truncates) `path` and, with opt.xdmf, its companion
-  /// `path` with the extension replaced by ".xmf". `radius` [m] is a display
+  /// Creates (or truncates) partialPath(`path`) and, with opt.xdmf, its
+  /// companion (the extension replaced by ".xmf"). `radius` [m] is a display
   /// radius per body (volume-equivalent), `body_template` the clump template
   /// index per body; both have N >= 1 entries and fix N for every frame.
   /// Throws dem::InputError naming the path if a file cannot be created
@@ -51,7 +58,21 @@ class Hdf5Writer {
   /// Throws std::invalid_argument if the spans differ in size or are empty.
   Hdf5Writer(std::string path, std::span<const double> radius,
              std::span<const int> body_template, OutputOptions opt = {});
-  ~Hdf5Writer();  ///< calls close(); never throws (errors go to stderr)
+  /// Reopens the partial file of an interrupted run (partialPath(`path`))
+  /// to continue it: keeps its first `frames` frames and `contact_rows`
+  /// contact rows (those a checkpoint saw) and drops anything written after
+  /// them, so the continued file holds exactly what an uninterrupted run
+  /// writes. Throws dem::InputError naming the file if it is missing, not a
+  /// seeddem trajectory, already complete, for another body count or
+  /// shorter than `frames`.
+  static Hdf5Writer resume(std::string path, std::size_t bodies, std::size_t frames, std::size_t contact_rows,
+                           OutputOptions opt = {});
+  /// "dir/run.partial.h5" for "dir/run.h5": where the file is written until close().
+  static std::string partialPath(const std::string& path);
+
+  /// Closes the HDF5 file without close()'s completion: the partial file
+  /// stays, marked incomplete. Never throws (errors go to stderr).
+  ~Hdf5Writer();
   Hdf5Writer(Hdf5Writer&&) noexcept;
   Hdf5Writer& operator=(Hdf5Writer&&) noexcept;
   Hdf5Writer(const Hdf5Writer&) = delete;
@@ -67,16 +88,19 @@ class Hdf5Writer {
   /// std::logic_error after close().
   void writeFrame(const OutputFrame& f);
 
-  /// Flushes and closes the HDF5 file and writes the final .xmf. Idempotent.
+  /// Marks the file complete, closes it, renames it to its final name and
+  /// writes the final .xmf there. Idempotent.
   void close();
 
   std::size_t frames() const;       ///< frames written so far
+  std::size_t contactRows() const;  ///< contact rows written so far (all frames)
   std::size_t bodies() const;       ///< N
-  const std::string& path() const;  ///< the .h5 path as given
+  const std::string& path() const;  ///< the final .h5 path, as given
   /// Path of the XDMF companion (empty if OutputOptions::xdmf is false).
   const std::string& xdmfPath() const;
 
  private:
+  Hdf5Writer() = default;  // for resume()
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -77,6 +77,13 @@ int main(int argc, char** argv) {
   run->add_option("-t,--threads", threads, "OpenMP threads (overrides [simulation] threads; 0 = automatic: all cores alone, shared with other live seeddem runs)");
   run->add_option("-o,--output", output, "HDF5 output file (overrides [simulation] output)");
   run->add_flag("-q,--quiet", quiet, "no progress output");
+  metering::RunOptions run_opt;
+  run->add_option("--checkpoint", run_opt.checkpoint, "restart file, replaced atomically every --checkpoint-every");
+  run->add_option("--checkpoint-every", run_opt.checkpoint_every,
+                  "[s] simulated time between restart files (0: a twentieth of the duration)")
+      ->capture_default_str();
+  run->add_option("--resume", run_opt.resume,
+                  "continue the run that wrote this restart file (same scenario and options; its output's .partial.h5)");
 
   auto* shapes = app.add_subcommand("shapes", "print the shape report of the three seed clump models");
   int sampled = 0;
@@ -292,7 +299,7 @@ int main(int argc, char** argv) {
     if (data_dir_cmd.selected()) return data_dir_cmd.run();
     if (*run) {
       const metering::Scenario s = metering::loadScenario(scenario_file);
-      metering::RunOptions opt;
+      metering::RunOptions opt = run_opt;
       opt.threads = threads;
       opt.output = output;
       opt.quiet = quiet;
@@ -594,6 +601,9 @@ int main(int argc, char** argv) {
   } catch (const dem::InputError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;
+  } catch (const metering::UnstableRunError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 5;
   } catch (const std::exception& e) {
     std::cerr << "internal error: " << e.what() << "\n";
     return 1;

@@ -54,7 +54,13 @@ std::string keyDifference(const std::string& written, const std::string& ours) {
 
 double readCheckpointHeader(std::istream& in, const std::string& magic, const std::string& what,
                             const std::string& run_key) {
-  if (dem::bin::getString(in, "the header", 64) != magic) throw InputError("not a seeddem " + what + " checkpoint");
+  std::string head;
+  try {
+    head = dem::bin::getString(in, "the header", 64);
+  } catch (const InputError&) {  // too short, or no length a restart file starts with
+    head.clear();
+  }
+  if (head != magic) throw InputError("not a seeddem " + what + " checkpoint");
   const std::string version = dem::bin::getString(in, "the header", 4096);
   if (version != codeVersion())
     throw InputError("written by " + version + ", this is " + codeVersion() +

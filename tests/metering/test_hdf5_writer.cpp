@@ -310,7 +310,8 @@ TEST_F(Hdf5WriterTest, AttributesRoundTrip) {
     w.setAttribute("replaced", 1.0);
     w.setAttribute("replaced", std::string("now a string"));  // type may change
     w.writeFrame(makeFrame(0, kN, 1).view());
-  }  // destructor closes
+    w.close();
+  }
 
   const H5::H5File f(path, H5F_ACC_RDONLY);
   double dt = 0;
@@ -433,8 +434,15 @@ TEST_F(Hdf5WriterTest, MovedWriterKeepsWriting) {
   EXPECT_EQ(countOf(slurp(file("moved.xmf")), "GridType=\"Uniform\""), 2u);
 }
 
+long long completeFlag(const H5::H5File& f) {
+  long long v = -1;
+  f.openAttribute("complete").read(H5::PredType::NATIVE_LLONG, &v);
+  return v;
+}
+
 // A process that dies without close() must leave every completed frame
-// readable, in the .h5 and in the .xmf.
+// readable, in the partial .h5 and its .xmf, marked incomplete, and no file
+// under the final name.
 TEST_F(Hdf5WriterTest, CrashLeavesCompletedFramesReadable) {
   // Needs the default "fast" death-test style (fork): the child must see dir_.
   const std::string path = file("crash.h5");
@@ -448,7 +456,11 @@ TEST_F(Hdf5WriterTest, CrashLeavesCompletedFramesReadable) {
       },
       ::testing::ExitedWithCode(7), "");
 
-  const H5::H5File f(path, H5F_ACC_RDONLY);
+  EXPECT_FALSE(fs::exists(path));
+  EXPECT_FALSE(fs::exists(file("crash.xmf")));
+  ASSERT_EQ(Hdf5Writer::partialPath(path), file("crash.partial.h5"));
+  const H5::H5File f(file("crash.partial.h5"), H5F_ACC_RDONLY);
+  EXPECT_EQ(completeFlag(f), 0);
   const auto time = readDoubles(f, "/time");
   ASSERT_EQ(time.size(), 2u);
   EXPECT_EQ(time[1], makeFrame(1, kN, 0).time);
@@ -459,14 +471,119 @@ TEST_F(Hdf5WriterTest, CrashLeavesCompletedFramesReadable) {
             (std::vector<long long>{2, 0}));
   EXPECT_EQ(readDoubles(f, "/contacts/overlap").size(), 2u);
 
-  const std::string text = slurp(file("crash.xmf"));
+  const std::string text = slurp(file("crash.partial.xmf"));
   EXPECT_EQ(xmlProblem(text), "") << text;
   EXPECT_EQ(countOf(text, "GridType=\"Uniform\""), 2u);
+  EXPECT_EQ(countOf(text, ">crash.partial.h5:/bodies/position<"), 2u);  // the partial pair opens together
 }
 
-// Not a benchmark, a guard: per-body HDF5 calls would make this orders of
-// magnitude slower. The measured time is printed and recorded.
-TEST_F(Hdf5WriterTest, TenThousandBodyFramesAreCheap) {
+// A writer destroyed without close() (a run that failed) leaves the same:
+// the partial file, marked incomplete; close() marks it complete under the
+// final name and removes the partial pair.
+TEST_F(Hdf5WriterTest, OnlyCloseMarksTheFileCompleteUnderItsFinalName) {
+  const std::string path = file("run.h5");
+  {
+    Hdf5Writer w(path, kRadius, kTemplate);
+    w.writeFrame(makeFrame(0, kN, 1).view());
+  }
+  EXPECT_FALSE(fs::exists(path));
+  {
+    const H5::H5File f(file("run.partial.h5"), H5F_ACC_RDONLY);
+    EXPECT_EQ(completeFlag(f), 0);
+    EXPECT_EQ(readDoubles(f, "/time").size(), 1u);
+  }
+  writeThreeFrames(path);
+  EXPECT_FALSE(fs::exists(file("run.partial.h5")));
+  EXPECT_FALSE(fs::exists(file("run.partial.xmf")));
+  const H5::H5File f(path, H5F_ACC_RDONLY);
+  EXPECT_EQ(completeFlag(f), 1);
+  EXPECT_EQ(readDoubles(f, "/time").size(), 3u);
+}
+
+// A file another program holds open (a ParaView or h5py session) is not
+// truncated under it: the new run writes its partial file and replaces the
+// old one by a rename at the end; the reader keeps reading the old data.
+TEST_F(Hdf5WriterTest, AFileHeldOpenByAReaderIsReplacedAtTheEnd) {
+  const std::string path = file("held.h5");
+  writeThreeFrames(path);
+  const H5::H5File old(path, H5F_ACC_RDONLY);
+  const auto before = readDoubles(old, "/bodies/position");
+  {
+    Hdf5Writer w(path, kRadius, kTemplate);
+    w.writeFrame(makeFrame(5, kN, 0).view());
+    EXPECT_EQ(readDoubles(old, "/bodies/position"), before) << "the old file changed while the new one was written";
+    w.close();
+  }
+  EXPECT_EQ(readDoubles(old, "/time").size(), 3u);
+  EXPECT_EQ(readDoubles(old, "/bodies/position"), before);
+  const H5::H5File now(path, H5F_ACC_RDONLY);
+  const auto time = readDoubles(now, "/time");
+  ASSERT_EQ(time.size(), 1u);
+  EXPECT_EQ(time[0], makeFrame(5, kN, 0).time);
+}
+
+// A resumed writer keeps the frames and contact rows a checkpoint counted
+// and drops those written after it, so the continued file equals the file of
+// an uninterrupted writer value for value.
+TEST_F(Hdf5WriterTest, AResumedFileKeepsTheCheckpointedFramesAndEqualsAnUninterruptedOne) {
+  const std::string ref = file("ref.h5"), cut = file("cut.h5");
+  const int contacts[5] = {2, 0, 3, 1, 4};
+  {
+    Hdf5Writer w(ref, kRadius, kTemplate);
+    for (int k = 0; k < 5; ++k) w.writeFrame(makeFrame(k, kN, contacts[k]).view());
+    w.close();
+  }
+  std::size_t frames = 0, rows = 0;
+  {
+    Hdf5Writer w(cut, kRadius, kTemplate);
+    for (int k = 0; k < 2; ++k) w.writeFrame(makeFrame(k, kN, contacts[k]).view());
+    frames = w.frames();
+    rows = w.contactRows();  // what a checkpoint here saves
+    w.writeFrame(makeFrame(2, kN, contacts[2]).view());  // written after it, then killed
+  }
+  EXPECT_EQ(rows, 2u);
+  // Refusals first: another body count, more frames than the file has, no partial file.
+  EXPECT_THROW((void)Hdf5Writer::resume(cut, kN + 1, frames, rows), dem::InputError);
+  EXPECT_THROW((void)Hdf5Writer::resume(cut, kN, 7, rows), dem::InputError);
+  try {
+    (void)Hdf5Writer::resume(file("never.h5"), kN, 0, 0);
+    ADD_FAILURE() << "resumed a file that does not exist";
+  } catch (const dem::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("never.partial.h5"), std::string::npos) << e.what();
+  }
+  {
+    Hdf5Writer w = Hdf5Writer::resume(cut, kN, frames, rows);
+    EXPECT_EQ(w.frames(), 2u);
+    for (int k = 2; k < 5; ++k) w.writeFrame(makeFrame(k, kN, contacts[k]).view());
+    w.close();
+  }
+  const H5::H5File a(ref, H5F_ACC_RDONLY), b(cut, H5F_ACC_RDONLY);
+  for (const char* d : {"/time", "/bodies/position", "/bodies/velocity", "/bodies/angular_velocity",
+                        "/bodies/orientation", "/energy/kinetic", "/energy/potential", "/contacts/overlap",
+                        "/contacts/normal_force", "/contacts/tangential_force"}) {
+    std::vector<hsize_t> sa, sb;
+    const auto va = readDoubles(a, d, &sa), vb = readDoubles(b, d, &sb);
+    EXPECT_EQ(sa, sb) << d;
+    EXPECT_EQ(va, vb) << d;
+  }
+  for (const char* d : {"/contacts/offset", "/contacts/count"})
+    EXPECT_EQ(readAll<long long>(a, d, H5::PredType::NATIVE_LLONG), readAll<long long>(b, d, H5::PredType::NATIVE_LLONG))
+        << d;
+  EXPECT_EQ(completeFlag(b), 1);
+  EXPECT_EQ(slurp(file("ref.xmf")).size(), slurp(file("cut.xmf")).size());  // same text but the file name
+  // A complete file is not continued.
+  try {
+    (void)Hdf5Writer::resume(cut, kN, 5, 10);
+    ADD_FAILURE() << "resumed a complete file";
+  } catch (const dem::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("complete"), std::string::npos) << e.what();
+  }
+}
+
+// Twenty frames of 10 000 bodies and 20 000 contacts are written whole. The
+// time per frame is printed and recorded as a test property (a figure, not
+// an assertion: no test depends on a wall-clock threshold, issue 23).
+TEST_F(Hdf5WriterTest, TenThousandBodyFramesAreWrittenWhole) {
   constexpr int n = 10000, frames = 20, contacts = 20000;
   const std::vector<double> radius(n, 0.004);
   const std::vector<int> templ(n, 1);
@@ -483,7 +600,6 @@ TEST_F(Hdf5WriterTest, TenThousandBodyFramesAreCheap) {
   const double ms = std::chrono::duration<double, std::milli>(t1 - t0).count() / frames;
   std::printf("[ timing   ] N=%d, M=%d contacts: %.2f ms per frame (incl. flush)\n", n, contacts, ms);
   RecordProperty("ms_per_frame", std::to_string(ms));
-  EXPECT_LT(ms, 250.0);  // generous: a few ms expected on any disk
   const H5::H5File f(file("big.h5"), H5F_ACC_RDONLY);
   std::vector<hsize_t> shape;
   readDoubles(f, "/bodies/velocity", &shape);

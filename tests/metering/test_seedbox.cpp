@@ -434,7 +434,7 @@ TEST(Seedbox, AResumeOfAnotherRunOrADamagedCheckpointIsRefusedNamingTheFile) {
   std::ofstream(d / "cut.ckpt", std::ios::binary) << bytes.substr(0, bytes.size() / 2);
   refused(smallDrop(1), (d / "cut.ckpt").string(), "file ends in");
   std::ofstream(d / "text.ckpt") << "not a checkpoint at all, only text";
-  refused(smallDrop(1), (d / "text.ckpt").string(), "the header");
+  refused(smallDrop(1), (d / "text.ckpt").string(), "not a seeddem seed-box checkpoint");
   refused(smallDrop(1), (d / "missing.ckpt").string(), "cannot read");
   // Stopping needs a checkpoint to continue from.
   auto no_file = smallDrop(1);
