@@ -2,6 +2,7 @@
 
 #include "dem/SeedShapes.hpp"
 #include "dem/Types.hpp"
+#include "metering/ReposeRecordFile.hpp"
 #include "metering/ReposeSummary.hpp"
 #include "metering/Statistics.hpp"
 #include "metering/Scenario.hpp"
@@ -559,8 +560,9 @@ CalibrationResult runCalibration(const CalibrationConfig& cfg,
         bool have = false;
         if (!file.empty() && std::filesystem::exists(file)) {
           try {
-            std::ifstream f(file);
-            const auto j = nlohmann::json::parse(f);
+            // The one reader: a record of a run that did not finish, or of
+            // another test, is run again (the new record replaces it).
+            const auto j = readReposeRecordFile(file).json;
             if (j.value("run_key", std::string()) == key) {
               run = fromJson(j, jb.mu, jb.seed);
               run.reused = have = true;
@@ -617,21 +619,21 @@ CalibrationResult runCalibration(const CalibrationConfig& cfg,
             run.stopped = true;
             run.error = rr->angle_error;
           } else {
-            auto j = nlohmann::json::parse(reposeJson(rc, *rr));
-            j["run_key"] = key;
+            nlohmann::json j;
             if (!file.empty()) {
-              // Write then rename: an interrupted calibration never leaves a
+              // The experiment layer's writer (temporary file, fsync, rename,
+              // complete = true): an interrupted calibration never leaves a
               // half-written run that a resume would trust.
-              const auto tmp = std::filesystem::path(file.string() + ".tmp");
-              {
-                std::ofstream f(tmp);
-                f << j.dump(2) << "\n";
-                if (!f) throw InputError(tmp.string() + ": cannot write the run record");
+              try {
+                j = writeReposeRecord(file, rc, *rr, {{"run_key", key}});
+                if (!ckpt.empty()) std::filesystem::remove(ckpt, rm_ec);
+              } catch (const InputError& e) {
+                spdlog::warn("calibrate: could not keep the run record: {}", e.what());
               }
-              std::error_code ec;
-              std::filesystem::rename(tmp, file, ec);
-              if (ec) spdlog::warn("calibrate: could not keep the run record {}: {}", file.string(), ec.message());
-              else if (!ckpt.empty()) std::filesystem::remove(ckpt, rm_ec);
+            }
+            if (j.is_null()) {
+              j = reposeRecord(rc, *rr);
+              j["run_key"] = key;
             }
             const bool resumed = run.resumed;
             run = fromJson(j, jb.mu, jb.seed);
@@ -770,44 +772,24 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
   }();
   for (const auto& [f, listed] : files) {
     const std::string where = f.string() + ": ";
+    // Parsing and validity checks: the one reader (ReposeRecordFile.hpp).
+    // Found in a folder, a calibration summary, another experiment's record
+    // and the record of a run that did not finish are skipped; anything
+    // else it refuses is an error.
     nlohmann::json j;
-    {
-      std::ifstream in(f);
-      if (!in) throw InputError(where + "cannot read: " + std::strerror(errno));
-      try {
-        j = nlohmann::json::parse(in);
-      } catch (const std::exception& e) {
-        throw InputError(where + "not a JSON run record: " + e.what());
-      }
-    }
-    if (!j.is_object()) throw InputError(where + "not a JSON run record (expected an object)");
-    if (j.contains("sweep")) {
-      if (!listed) throw InputError(where + "a calibration summary, not a run record");
-      spdlog::warn("calibrate: {}: a calibration summary, skipped", f.string());
+    try {
+      j = readReposeRecordFile(f).json;
+    } catch (const ReposeRecordError& e) {
+      using K = ReposeRecordError::Kind;
+      if (!listed || (e.kind != K::CalibrationSummary && e.kind != K::OtherExperiment && e.kind != K::Incomplete))
+        throw;
+      spdlog::warn("calibrate: skipped {}", e.what());
       continue;
     }
     try {
-      for (const char* key : {"shape", "seed", "seeds", "lift_speed_m_s", "settled"})
-        if (!j.contains(key))
-          throw InputError(where + "key '" + key + "' missing (expected a `seeddem repose --json` record)");
-      auto need = [&](const char* key, bool ok, const char* what) {
-        if (!ok) throw InputError(where + "key '" + key + "': expected " + what + ", got " + j[key].dump());
-      };
-      need("shape", j["shape"].is_string(), "a shape name");
-      need("seed", j["seed"].is_number_unsigned(), "a non-negative integer");
-      need("seeds", j["seeds"].is_number_integer(), "an integer");
-      need("lift_speed_m_s", j["lift_speed_m_s"].is_number(), "a number [m/s]");
-      need("settled", j["settled"].is_boolean(), "true or false");
-      if (j.contains("stiffness_scale")) need("stiffness_scale", j["stiffness_scale"].is_number(), "a number");
-      if (j.contains("mu_r")) need("mu_r", j["mu_r"].is_number(), "a number");
-      if (j.contains("rolling_friction")) need("rolling_friction", j["rolling_friction"].is_array(), "a list");
-
       const std::string shape = j["shape"].get<std::string>();
       if (cfg.pair) {
         if (shape != "mix") throw OtherTest(where + "shape '" + shape + "', but a pair calibration needs a 50:50 mix");
-        if (!j.contains("mix_ratio"))
-          throw InputError(where + "no 'mix_ratio' (a record older than the mix ratio field): cannot tell the mix");
-        need("mix_ratio", j["mix_ratio"].is_array() && j["mix_ratio"].size() == 3, "three weights");
         const std::vector<double> got = j["mix_ratio"].get<std::vector<double>>();
         const double sum = got[0] + got[1] + got[2];
         bool ok = sum > 0.0;
@@ -830,9 +812,6 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
       dem::ClumpResolution clump;
       if (j.contains("clump")) {
         const auto& c = j["clump"];
-        need("clump", c.is_object() && c.contains("row_spacing") && c["row_spacing"].is_number() &&
-                          c.contains("extra_rows") && c["extra_rows"].is_number_integer(),
-             "{\"row_spacing\": number, \"extra_rows\": integer}");
         clump = {c["row_spacing"].get<double>(), c["extra_rows"].get<int>()};
       }
       if (!close(clump.row_spacing, want_clump.row_spacing) || clump.extra_rows != want_clump.extra_rows)
@@ -847,10 +826,6 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
       std::vector<std::tuple<std::string, std::string, double>> used;
       if (j.contains("rolling_friction"))
         for (const auto& e : j["rolling_friction"]) {
-          if (!e.is_object() || !e.contains("pair") || !e["pair"].is_array() || e["pair"].size() != 2 ||
-              !e.contains("mu_r") || !e["mu_r"].is_number())
-            throw InputError(where + "key 'rolling_friction': expected entries {\"pair\": [A, B], \"mu_r\": X}, got " +
-                             e.dump());
           const auto p = e["pair"].get<std::vector<std::string>>();
           used.emplace_back(p[0], p[1], e["mu_r"].get<double>());
           if ((p[0] == pa && p[1] == pb) || (p[0] == pb && p[1] == pa)) mu = e["mu_r"].get<double>();
@@ -879,7 +854,6 @@ std::vector<CalibrationRun> loadCalibrationRuns(const CalibrationConfig& cfg,
       // The rest of the scenario (parameter file, tube, fill, rest criterion,
       // angle settings); records made before the key are taken as the defaults.
       if (j.contains("scenario_digest")) {
-        need("scenario_digest", j["scenario_digest"].is_string(), "a digest string");
         if (j["scenario_digest"].get<std::string>() != want_scenario)
           throw OtherTest(where + "scenario_digest " + j["scenario_digest"].get<std::string>() +
                            " differs from the calibration's " + want_scenario +

@@ -1,6 +1,7 @@
 #include "metering/ReposeSummary.hpp"
 
 #include "dem/Types.hpp"
+#include "metering/ReposeRecordFile.hpp"
 #include "metering/ReposeTest.hpp"
 #include "metering/Statistics.hpp"
 
@@ -41,10 +42,14 @@ DefaultScenario defaultScenario(const fs::path& params) {
   return {reposeScenarioDigest(defaults), nlohmann::json::parse(reposeScenario(defaults))};
 }
 
-/// A file in a folder that is JSON but not a repose record: skipped there.
-struct NotARecord : InputError {
-  using InputError::InputError;
-};
+/// A file found in a folder that is not a repose record, or the record of a
+/// run that did not finish: skipped there (named on its own, an error). A
+/// repose record with a bad key is an error either way.
+bool skippedInFolder(ReposeRecordError::Kind k) {
+  using K = ReposeRecordError::Kind;
+  return k == K::NotJson || k == K::CalibrationSummary || k == K::NotRepose || k == K::OtherExperiment ||
+         k == K::Incomplete;
+}
 
 const char* kShapes[3] = {"horse-tooth", "prism", "spherical"};  // order of mix_ratio
 
@@ -134,62 +139,23 @@ ReposeRecord readReposeRecord(const fs::path& file, const fs::path& params) {
 
 namespace {
 ReposeRecord readRecord(const fs::path& file, const fs::path& params, const DefaultScenario& def) {
+  // Parsing and validity checks: the one reader (ReposeRecordFile.hpp).
+  const nlohmann::json j = readReposeRecordFile(file).json;
   const std::string where = file.string() + ": ";
-  nlohmann::json j;
-  {
-    std::ifstream in(file);
-    if (!in) throw InputError(where + "cannot read: " + std::strerror(errno));
-    try {
-      j = nlohmann::json::parse(in);
-    } catch (const std::exception& e) {
-      throw NotARecord(where + "not a JSON run record: " + e.what());
-    }
-  }
-  if (!j.is_object()) throw NotARecord(where + "not a JSON run record (expected an object)");
-  if (j.contains("sweep")) throw NotARecord(where + "a calibration summary, not a run record");
-  for (const char* key : {"shape", "seed", "seeds", "lift_speed_m_s", "settled", "angle_deg"})
-    if (!j.contains(key))
-      throw NotARecord(where + "key '" + key + "' missing (expected a `seeddem repose --json` record)");
-  auto need = [&](const char* key, bool ok, const char* what) {
-    if (!ok) throw InputError(where + "key '" + key + "': expected " + what + ", got " + j[key].dump());
-  };
-  auto number = [&](const char* key, double fallback) {
-    if (!j.contains(key)) return fallback;
-    need(key, j[key].is_number(), "a number");
-    return j[key].get<double>();
-  };
+  auto number = [&](const char* key, double fallback) { return j.contains(key) ? j[key].get<double>() : fallback; };
   ReposeRecord r;
   r.file = file.string();
-  need("shape", j["shape"].is_string(), "a shape name");
-  need("seed", j["seed"].is_number_unsigned(), "a non-negative integer");
-  need("seeds", j["seeds"].is_number_integer() && j["seeds"].get<long>() > 0, "a positive integer");
-  need("lift_speed_m_s", j["lift_speed_m_s"].is_number() && j["lift_speed_m_s"].get<double>() > 0.0,
-       "a positive number [m/s]");
-  need("settled", j["settled"].is_boolean(), "true or false");
-  need("angle_deg", j["angle_deg"].is_number() || j["angle_deg"].is_null(), "a number or null");
   const std::string shape = j["shape"].get<std::string>();
   if (shape == "mix") {
     r.shape = "mix";
-    if (!j.contains("mix_ratio")) throw InputError(where + "key 'mix_ratio' missing (a mix record needs its ratio)");
-    need("mix_ratio", j["mix_ratio"].is_array() && j["mix_ratio"].size() == 3, "three weights");
-    for (const auto& w : j["mix_ratio"]) {
-      need("mix_ratio", w.is_number() && w.get<double>() >= 0.0, "three non-negative weights");
-      r.mix_ratio.push_back(w.get<double>());
-    }
+    for (const auto& w : j["mix_ratio"]) r.mix_ratio.push_back(w.get<double>());
     const double sum = std::accumulate(r.mix_ratio.begin(), r.mix_ratio.end(), 0.0);
-    need("mix_ratio", sum > 0.0, "weights with a positive sum");
     for (double& w : r.mix_ratio) w /= sum;
   } else if (shape == kSphereShape) {
     r.shape = shape;
-    if (!j.contains("sphere_diameter_m"))
-      throw InputError(where + "key 'sphere_diameter_m' missing (a sphere record needs its diameter)");
-    need("sphere_diameter_m", j["sphere_diameter_m"].is_number() && j["sphere_diameter_m"].get<double>() > 0.0,
-         "a positive number [m]");
     r.sphere_diameter_m = j["sphere_diameter_m"].get<double>();
   } else {
-    const auto k = dem::parseSeedShape(shape);
-    need("shape", k.has_value(), "horse-tooth, prism, spherical, mix or sphere");
-    r.shape = std::string(dem::toString(*k));
+    r.shape = std::string(dem::toString(*dem::parseSeedShape(shape)));
   }
   r.seeds = j["seeds"].get<long>();
   r.seed = j["seed"].get<std::uint64_t>();
@@ -202,33 +168,16 @@ ReposeRecord readRecord(const fs::path& file, const fs::path& params, const Defa
   r.radius_mm = number("pile_radius_mm", 0.0);
   r.wall_time_s = number("wall_time_s", 0.0);
   r.steps = static_cast<long>(number("steps", 0.0));
-  if (j.contains("seeds_carried_by_tube")) {
-    const auto& c = j["seeds_carried_by_tube"];
-    need("seeds_carried_by_tube", c.is_number_integer() && c.get<long>() >= 0 && c.get<long>() <= r.seeds,
-         "a whole number of seeds between 0 and 'seeds'");
-    r.carried = c.get<int>();
-  }
+  if (j.contains("seeds_carried_by_tube")) r.carried = j["seeds_carried_by_tube"].get<int>();
   if (j.contains("lift_start_s")) r.lift_start_s = number("lift_start_s", 0.0);
-  if (j.contains("lift_time_step")) {
-    const auto& l = j["lift_time_step"];
-    need("lift_time_step", l.is_object() && (!l.contains("steps") || l["steps"].is_number_integer()),
-         "an object with an integer \"steps\"");
-    if (l.contains("steps")) r.lift_steps = l["steps"].get<long>();
-  }
-  if (j.contains("clump")) {
-    const auto& c = j["clump"];
-    need("clump",
-         c.is_object() && c.contains("row_spacing") && c["row_spacing"].is_number() && c.contains("extra_rows") &&
-             c["extra_rows"].is_number_integer(),
-         "{\"row_spacing\": number, \"extra_rows\": integer}");
-    r.clump = {c["row_spacing"].get<double>(), c["extra_rows"].get<int>()};
-  }
+  if (j.contains("lift_time_step") && j["lift_time_step"].contains("steps"))
+    r.lift_steps = j["lift_time_step"]["steps"].get<long>();
+  if (j.contains("clump")) r.clump = {j["clump"]["row_spacing"].get<double>(), j["clump"]["extra_rows"].get<int>()};
   r.code_version = j.contains("code_version") && j["code_version"].is_string() ? j["code_version"].get<std::string>()
                                                                                : std::string("not recorded");
 
   // Scenario: the record's digest, else that of the defaults with `params`.
   if (j.contains("scenario_digest")) {
-    need("scenario_digest", j["scenario_digest"].is_string(), "a digest string");
     r.scenario_digest = j["scenario_digest"].get<std::string>();
     r.scenario_recorded = true;
   } else {
@@ -251,12 +200,7 @@ ReposeRecord readRecord(const fs::path& file, const fs::path& params, const Defa
   // parameter file's with the record's "mu_r" applied (what the run did).
   std::vector<std::tuple<std::string, std::string, double>> table;
   if (j.contains("rolling_friction")) {
-    need("rolling_friction", j["rolling_friction"].is_array(), "a list");
     for (const auto& e : j["rolling_friction"]) {
-      if (!e.is_object() || !e.contains("pair") || !e["pair"].is_array() || e["pair"].size() != 2 ||
-          !e["pair"][0].is_string() || !e["pair"][1].is_string() || !e.contains("mu_r") || !e["mu_r"].is_number())
-        throw InputError(where + "key 'rolling_friction': expected entries {\"pair\": [A, B], \"mu_r\": X}, got " +
-                         e.dump());
       table.emplace_back(e["pair"][0].get<std::string>(), e["pair"][1].get<std::string>(), e["mu_r"].get<double>());
     }
   } else {
@@ -351,14 +295,20 @@ UnidentifiedRecords dropUnidentified(std::vector<ReposeRecord>& records, bool ke
 std::vector<ReposeRecord> readReposeRecords(const std::vector<fs::path>& from, const fs::path& params) {
   std::vector<ReposeRecord> out;
   const DefaultScenario def = defaultScenario(params);
+  int skipped = 0, incomplete = 0;
   for (const auto& [f, listed] : listRecordFiles(from)) {
     try {
       out.push_back(readRecord(f, params, def));
-    } catch (const NotARecord& e) {
-      if (!listed) throw;
+    } catch (const ReposeRecordError& e) {
+      if (!listed || !skippedInFolder(e.kind)) throw;
       spdlog::warn("summarize: skipped {}", e.what());
+      ++skipped;
+      if (e.kind == ReposeRecordError::Kind::Incomplete) ++incomplete;
     }
   }
+  if (skipped > 0)
+    spdlog::warn("summarize: {} file{} skipped: {} not a repose run record, {} the record of a run that did not finish",
+                 skipped, skipped == 1 ? "" : "s", skipped - incomplete, incomplete);
   if (out.empty()) throw InputError("summarize: no repose run records found");
   return out;
 }

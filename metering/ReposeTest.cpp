@@ -795,7 +795,9 @@ dem::ClumpResolution effectiveClump(const ReposeConfig& cfg) {
   return rows ? cfg.clump : dem::ClumpResolution{};
 }
 
-std::string reposeJson(const ReposeConfig& cfg, const ReposeResult& r) {
+std::string reposeJson(const ReposeConfig& cfg, const ReposeResult& r) { return reposeRecord(cfg, r).dump(2); }
+
+nlohmann::json reposeRecord(const ReposeConfig& cfg, const ReposeResult& r) {
   nlohmann::json j;
   j["code_version"] = codeVersion();
   j["rest_criterion"] = "sqrt(2 E_kin / M) < rest_speed_m_s; E_kin translational + rotational, M total seed mass";
@@ -888,7 +890,7 @@ std::string reposeJson(const ReposeConfig& cfg, const ReposeResult& r) {
     rings["fraction"][prof.shapes[s]] = f;
   }
   j["radial_profile"] = rings;
-  return j.dump(2);
+  return j;
 }
 
 double RadialProfile::fraction(size_t s, size_t k) const {

@@ -278,7 +278,12 @@ std::string reposeScenarioDigest(const ReposeConfig& cfg);
 /// pile_height_mm, pile_radius_mm, settled, settle_time_s, seeds, steps, wall_time_s, ...;
 /// the fill in `scenario`: fill_m, rate_per_s, insert_speed_m_s; a "sphere"
 /// run adds sphere_diameter_m).
+/// The record's content as text (reposeRecord(cfg, r).dump(2)); a file is
+/// written with writeReposeRecord (ReposeRecordFile.hpp), which adds the
+/// experiment layer's keys.
 std::string reposeJson(const ReposeConfig& cfg, const ReposeResult& r);
+/// The record's content as JSON.
+nlohmann::json reposeRecord(const ReposeConfig& cfg, const ReposeResult& r);
 
 /// The record's `silhouettes`: pixel, largest radius and per view the top
 /// rows of the main silhouette (ReposeAngleResult::profiles).

@@ -60,9 +60,10 @@ std::vector<double> niceTicks(double lo, double hi, int target) {
   return t;
 }
 
-std::string renderSvg(const SvgChart& c) {
-  const double L = 80, R = 20, T = c.title.empty() ? 20 : 40, B = 60;
-  const double W = c.width, H = c.height, pw = W - L - R, ph = H - T - B;
+ChartFrame chartFrame(const SvgChart& c) {
+  ChartFrame f;
+  f.T = c.title.empty() ? 20 : 40;
+  f.W = c.width, f.H = c.height, f.pw = f.W - f.L - f.R, f.ph = f.H - f.T - f.B;
   double x0 = c.x_min, x1 = c.x_max, y0 = c.y_min, y1 = c.y_max;
   if (!(x1 > x0) || !(y1 > y0)) {
     double ax = std::numeric_limits<double>::infinity(), bx = -ax, ay = ax, by = -ax;
@@ -90,8 +91,16 @@ std::string renderSvg(const SvgChart& c) {
     if (!(x1 > x0)) x0 = ax - 0.05 * (bx - ax), x1 = bx + 0.05 * (bx - ax);
     if (!(y1 > y0)) y0 = ay - 0.05 * (by - ay), y1 = by + 0.05 * (by - ay);
   }
-  auto X = [&](double v) { return L + (v - x0) / (x1 - x0) * pw; };
-  auto Y = [&](double v) { return T + (1.0 - (v - y0) / (y1 - y0)) * ph; };
+  f.x0 = x0, f.x1 = x1, f.y0 = y0, f.y1 = y1;
+  return f;
+}
+
+std::string renderSvg(const SvgChart& c) {
+  const ChartFrame f = chartFrame(c);
+  const double L = f.L, T = f.T, W = f.W, H = f.H, pw = f.pw, ph = f.ph;
+  const double x0 = f.x0, x1 = f.x1, y0 = f.y0, y1 = f.y1;
+  auto X = [&](double v) { return f.X(v); };
+  auto Y = [&](double v) { return f.Y(v); };
 
   std::ostringstream o;
   o << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"

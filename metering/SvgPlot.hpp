@@ -37,6 +37,18 @@ struct SvgChart {
   double x_min = 0.0, x_max = 0.0, y_min = 0.0, y_max = 0.0;
 };
 
+/// Where the chart draws: margins, plot area and axis ranges (the data's
+/// with 5 % margins where the chart sets none) [px]. Shared by the SVG and
+/// the PNG renderer (ChartPng.hpp), so both put a value at the same place.
+struct ChartFrame {
+  double L = 80, R = 20, T = 40, B = 60;  ///< margins: left, right, top (20 without a title), bottom
+  double W = 0, H = 0, pw = 0, ph = 0;    ///< image and plot area size
+  double x0 = 0, x1 = 1, y0 = 0, y1 = 1;  ///< axis ranges
+  double X(double v) const { return L + (v - x0) / (x1 - x0) * pw; }
+  double Y(double v) const { return T + (1.0 - (v - y0) / (y1 - y0)) * ph; }
+};
+ChartFrame chartFrame(const SvgChart& chart);
+
 /// Renders the chart as SVG text.
 std::string renderSvg(const SvgChart& chart);
 

@@ -14,6 +14,7 @@
 #include "dem/SeedShapes.hpp"
 #include "geometry/MeshGenerators.hpp"
 #include "metering/Calibration.hpp"
+#include "metering/ReposeRecordFile.hpp"
 #include "metering/ReposeSummary.hpp"
 #include "metering/ReposeTest.hpp"
 #include "metering/Runner.hpp"
@@ -344,8 +345,7 @@ int main(int argc, char** argv) {
                     r.angle_error.c_str(), rc.checkpoint.c_str());
         return 4;
       }
-      const std::string js = metering::reposeJson(rc, r);
-      if (!json_file.empty()) std::ofstream(json_file) << js << "\n";
+      if (!json_file.empty()) metering::writeReposeRecord(json_file, rc, r);
       if (!svg_dir.empty())
         for (const auto& f : metering::writeReposeFigures(svg_dir, rc, r)) std::printf("wrote %s\n", f.c_str());
       if (r.angle_error.empty())
@@ -513,10 +513,9 @@ int main(int argc, char** argv) {
         std::string first_why;
         std::erase_if(records, [&](metering::ReposeRecord& r) {
           if (!r.angle_deg) return false;  // no angle in the first place: counted as such below
-          std::ifstream in(r.file);
-          const auto j = nlohmann::json::parse(in, nullptr, false);
+          const auto j = metering::readReposeRecordFile(r.file).json;
           std::string why;
-          const auto a = j.is_discarded() ? std::nullopt : metering::remeasureRecord(j, lo, hi, why);
+          const auto a = metering::remeasureRecord(j, lo, hi, why);
           if (!a) {
             if (first_why.empty()) first_why = r.file + ": " + why;
             ++left_out;

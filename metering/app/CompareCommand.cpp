@@ -1,4 +1,4 @@
-// seeddem compare features --measured FILE --runs DIR [--runs DIR2] [--json F]
+// seeddem compare features --measured FILE --runs DIR [--runs DIR2] [--json F] [--svg F] [--png F]
 #include "metering/app/Commands.hpp"
 #include "dem/Types.hpp"
 #include "metering/seedbox/Compare.hpp"
@@ -12,7 +12,7 @@ namespace seeddem::metering::app {
 
 Subcommand addCompareCommand(CLI::App& parent) {
   struct Options {
-    std::string measured, json, svg;
+    std::string measured, json, svg, png;
     std::vector<std::string> runs;
   };
   auto o = std::make_shared<Options>();
@@ -26,6 +26,7 @@ Subcommand addCompareCommand(CLI::App& parent) {
       ->expected(1, 2);
   f->add_option("--json", o->json, "write the rows as JSON");
   f->add_option("--svg", o->svg, "simulated against measured per feature, like the paper's Fig. 17d/e (SVG)");
+  f->add_option("--png", o->png, "the same plot as PNG");
   c.run = [o]() -> int {
     const auto measured = seedbox::loadMeasuredFeatures(o->measured);
     std::vector<std::vector<seedbox::FeatureRow>> sets;
@@ -40,6 +41,10 @@ Subcommand addCompareCommand(CLI::App& parent) {
     if (!o->svg.empty()) {
       seedbox::writeCompareSvg(o->svg, sets);
       std::printf("wrote %s\n", o->svg.c_str());
+    }
+    if (!o->png.empty()) {
+      seedbox::writeComparePng(o->png, sets);
+      std::printf("wrote %s\n", o->png.c_str());
     }
     return 0;
   };

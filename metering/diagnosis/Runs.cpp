@@ -1,6 +1,7 @@
 #include "metering/diagnosis/Runs.hpp"
 
 #include "dem/Types.hpp"
+#include "metering/ReposeRecordFile.hpp"
 #include "metering/ReposeTest.hpp"
 #include "metering/Version.hpp"
 #include "metering/experiment/RunRecord.hpp"
@@ -197,7 +198,9 @@ std::vector<RunOutcome> Runner::run(const std::vector<RunRequest>& requests) {
     res[j].file = jb.id.file.string();
     if (std::filesystem::exists(jb.id.file)) {
       try {
-        auto rec = experiment::readRecord(jb.id.file, data_.experiments[jb.experiment].type);
+        const std::string& type = data_.experiments[jb.experiment].type;
+        auto rec = type == kReposeExperiment ? readReposeRecordFile(jb.id.file).json
+                                             : experiment::readRecord(jb.id.file, type);
         if (rec.contains("run_key") && rec["run_key"] == jb.id.key) {
           // The key is the run; a record of another build is still reused
           // (counted, so that the report can say so).
@@ -233,14 +236,13 @@ std::vector<RunOutcome> Runner::run(const std::vector<RunRequest>& requests) {
         if (e.type == "repose") {
           const ReposeConfig c = reposeConfig(data_, jb.experiment, *jb.model, jb.params, jb.seed);
           const ReposeResult r = runRepose(c);
-          rec = nlohmann::json::parse(reposeJson(c, r));
-          rec["run_key"] = jb.id.key;
+          rec = writeReposeRecord(jb.id.file, c, r, {{"run_key", jb.id.key}, {"diagnosis_label", jb.label}});
         } else {
           const seedbox::SeedboxConfig c = seedboxConfig(data_, jb.experiment, *jb.model, jb.params, jb.seed);
           rec = seedbox::seedboxRecord(c, seedbox::runSeedbox(c));
+          rec["diagnosis_label"] = jb.label;
+          experiment::writeRecord(jb.id.file, rec, e.type);
         }
-        rec["diagnosis_label"] = jb.label;
-        experiment::writeRecord(jb.id.file, rec, e.type);
         o.record = std::move(rec);
       } catch (const CheckpointError& ex) {
         o.error = ex.what();

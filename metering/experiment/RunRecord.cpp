@@ -55,6 +55,12 @@ nlohmann::json readRecord(const std::filesystem::path& file, const std::string& 
   } catch (const std::exception& e) {
     throw InputError(where + "not a JSON run record: " + e.what());
   }
+  checkRecord(j, file, experiment);
+  return j;
+}
+
+void checkRecord(const nlohmann::json& j, const std::filesystem::path& file, const std::string& experiment) {
+  const std::string where = file.string() + ": ";
   if (!j.is_object()) throw InputError(where + "not a JSON run record (expected an object)");
   if (!j.contains("experiment") || !j["experiment"].is_string())
     throw InputError(where + "key 'experiment' missing (expected a `seeddem " + experiment + " --json` record)");
@@ -67,7 +73,6 @@ nlohmann::json readRecord(const std::filesystem::path& file, const std::string& 
                      (j.contains("record_format") ? j["record_format"].dump() : std::string("nothing")));
   if (!j.contains("complete") || j["complete"] != true)
     throw InputError(where + "key 'complete': the record of a run that did not finish; not a valid record");
-  return j;
 }
 
 std::string keyDigest(const nlohmann::json& key) { return textDigest(key.dump()); }

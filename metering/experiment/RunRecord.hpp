@@ -28,6 +28,10 @@ void writeRecord(const std::filesystem::path& file, nlohmann::json j, const std:
 /// unknown record_format, or a record without complete = true.
 nlohmann::json readRecord(const std::filesystem::path& file, const std::string& experiment);
 
+/// The checks of readRecord on a JSON value already read from `file`
+/// (object, experiment, record_format, complete), with the same messages.
+void checkRecord(const nlohmann::json& j, const std::filesystem::path& file, const std::string& experiment);
+
 /// FNV-1a 64 of a text, as 16 hex digits.
 std::string textDigest(const std::string& text);
 /// textDigest of the compact JSON text.

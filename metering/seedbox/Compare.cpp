@@ -1,6 +1,7 @@
 #include "metering/seedbox/Compare.hpp"
 
 #include "dem/Types.hpp"
+#include "metering/ChartPng.hpp"
 #include "metering/Statistics.hpp"
 #include "metering/SvgPlot.hpp"
 #include "metering/experiment/RunRecord.hpp"
@@ -148,7 +149,7 @@ std::string compareMarkdown(const std::vector<std::vector<FeatureRow>>& sets) {
   return s;
 }
 
-void writeCompareSvg(const std::filesystem::path& file, const std::vector<std::vector<FeatureRow>>& sets) {
+SvgChart compareChart(const std::vector<std::vector<FeatureRow>>& sets) {
   SvgChart c;
   c.title = "feature sizes: simulated (mean, sd between runs) and measured";
   c.x_label = "feature (1, 2, ... in the measured file's order)";
@@ -180,7 +181,15 @@ void writeCompareSvg(const std::filesystem::path& file, const std::vector<std::v
   c.series.push_back(meas);
   c.x_min = 0.5;
   c.x_max = (sets.empty() ? 1.0 : static_cast<double>(sets.front().size())) + 0.5;
-  writeSvg(file, c);
+  return c;
+}
+
+void writeCompareSvg(const std::filesystem::path& file, const std::vector<std::vector<FeatureRow>>& sets) {
+  writeSvg(file, compareChart(sets));
+}
+
+void writeComparePng(const std::filesystem::path& file, const std::vector<std::vector<FeatureRow>>& sets) {
+  writeChartPng(file, compareChart(sets));
 }
 
 nlohmann::json compareJson(const std::vector<std::vector<FeatureRow>>& sets) {

@@ -2,6 +2,8 @@
 // `seeddem compare features`: simulated feature sizes (run records of one or
 // two folders, "before" and "after") against measured ones (a small TOML
 // file: metering/params/table4.toml), as Table-4-style rows.
+#include "metering/SvgPlot.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
@@ -47,7 +49,14 @@ nlohmann::json compareJson(const std::vector<std::vector<FeatureRow>>& sets);
 /// Simulated against measured per feature, like the paper's Fig. 17d/e: the
 /// measured value (black) and each folder's mean with its sd between runs
 /// as a bar (first folder orange, "before"; second blue, "after"); features
-/// along x in the measured file's order. SVG.
+/// along x in the measured file's order (x = 1, 2, ...; the folders' means
+/// at x - 0.12 and x + 0.12). SVG.
 void writeCompareSvg(const std::filesystem::path& file, const std::vector<std::vector<FeatureRow>>& sets);
+/// The same chart as PNG (ChartPng.hpp: the same frame and colours; markers
+/// solid, text in a small pixel font).
+void writeComparePng(const std::filesystem::path& file, const std::vector<std::vector<FeatureRow>>& sets);
+/// The chart both draw (SvgPlot.hpp): 720 x 480 px, x from 0.5 to the
+/// number of features + 0.5, y from the data with 5 % margins.
+SvgChart compareChart(const std::vector<std::vector<FeatureRow>>& sets);
 
 }  // namespace seeddem::metering::seedbox
