@@ -129,7 +129,6 @@ RunSummary runScenario(const Scenario& s_in, const RunOptions& opt) {
   const long every = s.output_interval > 0.0 ? std::max(1L, std::lround(s.output_interval / dt)) : total;
   const auto t0 = std::chrono::steady_clock::now();
   auto last_report = t0;
-  // Frame 0 holds the initial state; contacts are those of the (not yet run) first step.
   // Blow-ups (dem/Stability.hpp): checked before the first step (overlaps
   // the bodies start with) and every 16 steps: a non-finite state, a body
   // faster than 10 x the impact speed the step was chosen for (at least
@@ -145,6 +144,7 @@ RunSummary runScenario(const Scenario& s_in, const RunOptions& opt) {
     }
   };
   checkStable();
+  // Frame 0 holds the initial state; contacts are those of the (not yet run) first step.
   if (k0 == 0) writeFrame();
   for (long k = k0 + 1; k <= total; ++k) {
     sim.step();

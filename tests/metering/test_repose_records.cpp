@@ -128,7 +128,10 @@ TEST(ReposeRecords, SummaryOfTheValidationRecordsIsThatOfTheCommitBefore) {
   for (const auto& g : golden_all["groups"])
     for (const auto& r : g["runs"]) files.push_back(r["file"].get<std::string>());
   std::sort(files.begin(), files.end());
-  ASSERT_EQ(files.size(), validationRecords().size());
+  // The golden summaries name their files: records added to docs/validation
+  // later do not enter this comparison (the test above reads them all).
+  ASSERT_GE(files.size(), 50u);
+  for (const auto& f : files) ASSERT_TRUE(fs::exists(kSource / f)) << f;
   const auto d = tempDir("golden");
   for (const bool all : {false, true}) {
     SCOPED_TRACE(all ? "--include-unidentified" : "identified only");
