@@ -146,16 +146,6 @@ struct Canvas {
   }
 };
 
-std::string tickLabel(double v, double step) {
-  int dec = 0;
-  if (step > 0.0 && step < 1.0) dec = static_cast<int>(std::ceil(-std::log10(step) - 1e-9));
-  if (std::abs(v) < 1e-12 * std::max(1.0, step)) v = 0.0;
-  char b[32];
-  if (step > 0.0 && (step < 1e-3 || std::abs(v) >= 1e6)) std::snprintf(b, sizeof b, "%.3g", v);
-  else std::snprintf(b, sizeof b, "%.*f", dec, v);
-  return b;
-}
-
 }  // namespace
 
 std::vector<std::uint8_t> rasterizeChart(const SvgChart& c) {

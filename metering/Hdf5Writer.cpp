@@ -642,41 +642,36 @@ Hdf5Writer Hdf5Writer::resume(std::string path, std::size_t bodies, std::size_t 
       if (format != kFormatName) refuse("it is not a seeddem trajectory");
     }
     if (readLong("complete") != 0) refuse("it is marked complete");
-    m.time = series("/time");
-    m.pos = series("/bodies/position");
-    m.vel = series("/bodies/velocity");
-    m.omega = series("/bodies/angular_velocity");
-    m.quat = series("/bodies/orientation");
-    m.ekin = series("/energy/kinetic");
-    m.epot = series("/energy/potential");
+    // Each series with the rows the checkpoint counted: frames, or contact rows.
+    const hsize_t t = frames;
+    struct Series {
+      H5::DataSet* ds;
+      const char* name;
+      hsize_t rows;
+    };
+    std::vector<Series> all{{&m.time, "/time", t},
+                            {&m.pos, "/bodies/position", t},
+                            {&m.vel, "/bodies/velocity", t},
+                            {&m.omega, "/bodies/angular_velocity", t},
+                            {&m.quat, "/bodies/orientation", t},
+                            {&m.ekin, "/energy/kinetic", t},
+                            {&m.epot, "/energy/potential", t}};
+    if (opt.contacts)
+      all.insert(all.end(), {{&m.c_offset, "/contacts/offset", t},
+                             {&m.c_count, "/contacts/count", t},
+                             {&m.c_a, "/contacts/body_a", contact_rows},
+                             {&m.c_b, "/contacts/body_b", contact_rows},
+                             {&m.c_overlap, "/contacts/overlap", contact_rows},
+                             {&m.c_fn, "/contacts/normal_force", contact_rows},
+                             {&m.c_ft, "/contacts/tangential_force", contact_rows}});
+    for (const Series& x : all) *x.ds = series(x.name);
     {
       std::array<hsize_t, 3> dims{};
       m.pos.getSpace().getSimpleExtentDims(dims.data());
       if (dims[1] != m.n)
         refuse("it has " + std::to_string(dims[1]) + " bodies, the run " + std::to_string(m.n));
     }
-    if (opt.contacts) {
-      m.c_offset = series("/contacts/offset");
-      m.c_count = series("/contacts/count");
-      m.c_a = series("/contacts/body_a");
-      m.c_b = series("/contacts/body_b");
-      m.c_overlap = series("/contacts/overlap");
-      m.c_fn = series("/contacts/normal_force");
-      m.c_ft = series("/contacts/tangential_force");
-    }
-    const hsize_t t = frames;
-    for (auto [ds, name] : {std::pair{&m.time, "/time"}, {&m.pos, "/bodies/position"}, {&m.vel, "/bodies/velocity"},
-                            {&m.omega, "/bodies/angular_velocity"}, {&m.quat, "/bodies/orientation"},
-                            {&m.ekin, "/energy/kinetic"}, {&m.epot, "/energy/potential"}})
-      keep(*ds, t, name);
-    if (opt.contacts) {
-      keep(m.c_offset, t, "/contacts/offset");
-      keep(m.c_count, t, "/contacts/count");
-      for (auto [ds, name] : {std::pair{&m.c_a, "/contacts/body_a"}, {&m.c_b, "/contacts/body_b"},
-                              {&m.c_overlap, "/contacts/overlap"}, {&m.c_fn, "/contacts/normal_force"},
-                              {&m.c_ft, "/contacts/tangential_force"}})
-        keep(*ds, contact_rows, name);
-    }
+    for (const Series& x : all) keep(*x.ds, x.rows, x.name);
     m.times.resize(t);
     if (t > 0) {
       const H5::DataSpace fs_t = m.time.getSpace();

@@ -30,6 +30,8 @@ std::string num(double v) {
   return b;
 }
 
+}  // namespace
+
 std::string tickLabel(double v, double step) {
   // Enough decimals to tell neighbouring ticks apart.
   int dec = 0;
@@ -40,8 +42,6 @@ std::string tickLabel(double v, double step) {
   else std::snprintf(b, sizeof b, "%.*f", dec, v);
   return b;
 }
-
-}  // namespace
 
 std::vector<double> niceTicks(double lo, double hi, int target) {
   std::vector<double> t;

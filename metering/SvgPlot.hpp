@@ -57,5 +57,8 @@ void writeSvg(const std::filesystem::path& file, const SvgChart& chart);
 
 /// Tick values covering [lo, hi] with a 1-2-5 step, about `target` of them.
 std::vector<double> niceTicks(double lo, double hi, int target = 6);
+/// Text of tick value v on an axis with tick spacing `step`: enough decimals
+/// to tell neighbouring ticks apart (the SVG and the PNG charts).
+std::string tickLabel(double v, double step);
 
 }  // namespace seeddem::metering
