@@ -14,9 +14,15 @@ find_package(spdlog REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(PNG REQUIRED)
 
-file(GLOB SEEDDEM_METERING_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/experiment/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/seedbox/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/diagnosis/*.cpp)
+# One folder per part of the experiment layer (docs/architecture.md):
+# experiment/ (records, checkpoints, seed population), scenario/ (`seeddem
+# run`), repose/, seedbox/, calibration/, diagnosis/, stats/, io/, plot/,
+# app/ (one file per subcommand).
+file(GLOB SEEDDEM_METERING_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+foreach(part app calibration diagnosis experiment io plot repose scenario seedbox stats)
+  file(GLOB _part_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/*.cpp)
+  list(APPEND SEEDDEM_METERING_SOURCES ${_part_sources})
+endforeach()
 list(REMOVE_ITEM SEEDDEM_METERING_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp ${CMAKE_CURRENT_SOURCE_DIR}/bench.cpp)
 add_library(seeddem_metering STATIC ${SEEDDEM_METERING_SOURCES})
 add_library(seeddem::metering ALIAS seeddem_metering)

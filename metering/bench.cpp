@@ -7,7 +7,7 @@
 // plexiglass walls. Each case is filled on a lattice, settled, and then timed
 // for 1 and 2 threads on the same settled state.
 #include "geometry/MeshGenerators.hpp"
-#include "metering/Scenario.hpp"
+#include "metering/scenario/Scenario.hpp"
 
 #include <filesystem>
 

@@ -21,7 +21,7 @@ set(_seeddem_test_lib_geometry seeddem::geometry)
 set(_seeddem_test_lib_metering seeddem::metering)
 
 foreach(lib dem geometry metering)
-  file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/*.cpp)
+  file(GLOB_RECURSE _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/*.cpp)
   if(_srcs)
     add_executable(seeddem_${lib}_tests ${_srcs})
     target_link_libraries(seeddem_${lib}_tests PRIVATE ${_seeddem_test_lib_${lib}} GTest::gtest_main seeddem_options)

@@ -2,9 +2,9 @@
 
 #include "dem/ContactModel.hpp"
 #include "dem/Types.hpp"
-#include "metering/ReposeTest.hpp"
-#include "metering/Statistics.hpp"
-#include "metering/SvgPlot.hpp"
+#include "metering/repose/ReposeTest.hpp"
+#include "metering/stats/Statistics.hpp"
+#include "metering/plot/SvgPlot.hpp"
 #include "metering/experiment/SeedMix.hpp"
 #include "metering/io/DataPath.hpp"
 #include "metering/io/ParseNumber.hpp"

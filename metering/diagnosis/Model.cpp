@@ -3,8 +3,8 @@
 #include "dem/ContactModel.hpp"
 #include "dem/SeedShapes.hpp"
 #include "dem/Types.hpp"
-#include "metering/ReposeTest.hpp"
-#include "metering/Scenario.hpp"
+#include "metering/repose/ReposeTest.hpp"
+#include "metering/scenario/Scenario.hpp"
 #include "metering/experiment/SeedMix.hpp"
 
 #include <fmt/format.h>

@@ -1,8 +1,8 @@
 #include "metering/diagnosis/Runs.hpp"
 
 #include "dem/Types.hpp"
-#include "metering/ReposeRecordFile.hpp"
-#include "metering/ReposeTest.hpp"
+#include "metering/repose/ReposeRecordFile.hpp"
+#include "metering/repose/ReposeTest.hpp"
 #include "metering/Version.hpp"
 #include "metering/experiment/RunRecord.hpp"
 #include "metering/experiment/SeedMix.hpp"

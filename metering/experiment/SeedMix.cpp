@@ -1,7 +1,7 @@
 #include "metering/experiment/SeedMix.hpp"
 
 #include "dem/Types.hpp"
-#include "metering/Scenario.hpp"
+#include "metering/scenario/Scenario.hpp"
 #include "metering/io/ParseNumber.hpp"
 
 #include <algorithm>

@@ -1,9 +1,9 @@
 #include "metering/seedbox/Compare.hpp"
 
 #include "dem/Types.hpp"
-#include "metering/ChartPng.hpp"
-#include "metering/Statistics.hpp"
-#include "metering/SvgPlot.hpp"
+#include "metering/plot/ChartPng.hpp"
+#include "metering/stats/Statistics.hpp"
+#include "metering/plot/SvgPlot.hpp"
 #include "metering/experiment/RunRecord.hpp"
 #include "metering/io/TomlReader.hpp"
 

@@ -2,7 +2,7 @@
 // `seeddem compare features`: simulated feature sizes (run records of one or
 // two folders, "before" and "after") against measured ones (a small TOML
 // file: metering/params/table4.toml), as Table-4-style rows.
-#include "metering/SvgPlot.hpp"
+#include "metering/plot/SvgPlot.hpp"
 
 #include <nlohmann/json.hpp>
 

@@ -8,7 +8,7 @@
 #include "dem/Motion.hpp"
 #include "dem/Types.hpp"
 #include "geometry/TriangleMesh.hpp"
-#include "metering/Scenario.hpp"
+#include "metering/scenario/Scenario.hpp"
 
 #include <filesystem>
 #include <optional>

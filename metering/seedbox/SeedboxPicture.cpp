@@ -1,6 +1,6 @@
 #include "metering/seedbox/SeedboxPicture.hpp"
 
-#include "metering/PngWriter.hpp"
+#include "metering/plot/PngWriter.hpp"
 
 #include <algorithm>
 #include <array>

@@ -5,11 +5,11 @@
 #include "dem/PlaneWall.hpp"
 #include "dem/Random.hpp"
 #include "dem/SeedShapes.hpp"
-#include "metering/ReposeTest.hpp"  // fileDigest, rollingFrictionTable, CheckpointError
-#include "metering/Scenario.hpp"
-#include "metering/SimulationOutput.hpp"
+#include "metering/repose/ReposeTest.hpp"  // fileDigest, rollingFrictionTable, CheckpointError
+#include "metering/scenario/Scenario.hpp"
+#include "metering/io/SimulationOutput.hpp"
 #include "metering/Version.hpp"
-#include "metering/WallFactory.hpp"
+#include "metering/scenario/WallFactory.hpp"
 #include "metering/experiment/Checkpoint.hpp"
 #include "metering/experiment/CoreShare.hpp"
 #include "metering/experiment/RestCriterion.hpp"

@@ -43,7 +43,7 @@ struct SeedboxConfig {
   int threads = 0;
   FeatureSettings features;
   std::string png;                ///< side-view picture with L1 / L2 (empty: none)
-  /// HDF5 file ("-o"): the final state (metering/SimulationOutput.hpp) and
+  /// HDF5 file ("-o"): the final state (metering/io/SimulationOutput.hpp) and
   /// the rest-check series in /series (docs/output.md); empty: none.
   std::string output;
   /// Restart file ("--checkpoint"), rewritten every `checkpoint_every` of
@@ -94,7 +94,7 @@ struct SeedboxResult {
 void validateSeedboxConfig(const SeedboxConfig& cfg);
 
 /// Runs one drop. Throws dem::InputError for bad settings or files, and
-/// metering::CheckpointError (metering/ReposeTest.hpp, an InputError) for a
+/// metering::CheckpointError (metering/repose/ReposeTest.hpp, an InputError) for a
 /// `resume` file that cannot be continued from (unreadable, not a seed-box
 /// checkpoint, damaged, another build or another run's key), before any step.
 SeedboxResult runSeedbox(const SeedboxConfig& cfg);

@@ -1,5 +1,5 @@
 // The two state-dependent speeds behind the adaptive lift step of the repose
-// test (metering/ReposeTest.cpp): the approach-speed bound against its closed
+// test (metering/repose/ReposeTest.cpp): the approach-speed bound against its closed
 // form, and the overlap-equivalent speed against the Hertz impact it inverts.
 #include "TestUtil.hpp"
 #include "dem/PlaneWall.hpp"

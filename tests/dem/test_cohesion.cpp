@@ -4,7 +4,7 @@
 // form, tier (b) single-contact runs (rest on a plane at the cohesive
 // equilibrium overlap, solved by bisection; a slow drop that sticks). The
 // mesh-wall rest is in tests/geometry/test_cohesion_mesh.cpp, the
-// parameter-file key and k = 0 bitwise in tests/metering/test_cohesion_files.cpp.
+// parameter-file key and k = 0 bitwise in tests/metering/scenario/test_cohesion_files.cpp.
 #include "CohesionTestUtil.hpp"
 #include "TestUtil.hpp"
 #include "dem/ContactKernels.hpp"

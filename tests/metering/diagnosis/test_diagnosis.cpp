@@ -1,0 +1,393 @@
+// Diagnosis (metering/diagnosis): the parameter registry, the measured-data
+// file, and at small scale the hidden-effect tests of issue 21: data
+// synthesized with an effect the test draws, from which `diagnose` must name
+// the effect with the hidden value inside its interval; a null control; an
+// effect outside the catalogue; two candidates the observables cannot tell
+// apart, separated by the observable the tool recommends.
+//
+// The small scale (tests/data/diagnosis/small_piles.toml: 150 spheres at 1 %
+// stiffness, 2-5 s a run) tests the machinery, not the physics. Replicates
+// are fixed before running: 6 "lab" measurements, 4 runs per model point.
+#include "dem/Types.hpp"
+#include "metering/scenario/Scenario.hpp"
+#include "metering/diagnosis/Diagnose.hpp"
+#include "dem/ContactModel.hpp"
+
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <regex>
+#include <sstream>
+#include <tuple>
+
+using namespace seeddem;
+using namespace seeddem::metering::diagnosis;
+
+namespace {
+
+const std::filesystem::path kData = std::filesystem::path(SEEDDEM_TEST_DATA) / "diagnosis";
+
+std::filesystem::path tempDir(const std::string& name) {
+  auto d = std::filesystem::temp_directory_path() / ("seeddem_diag_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+std::filesystem::path write(const std::filesystem::path& file, const std::string& text) {
+  std::ofstream(file) << text;
+  return file;
+}
+
+void expectThrowContains(const std::function<void()>& f, const std::string& part) {
+  try {
+    f();
+    ADD_FAILURE() << "no exception; expected one containing '" << part << "'";
+  } catch (const dem::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
+  }
+}
+
+constexpr int kLab = 6;        // synthetic measurements per observable
+constexpr int kRuns = 4;       // runs per model point
+
+/// Measured data synthesized from `templ` with `effects`, written to dir.
+MeasuredData synth(const std::filesystem::path& templ, const std::vector<std::pair<std::string, std::string>>& effects,
+                   const std::filesystem::path& dir, std::uint64_t seed = 7, int lab = kLab) {
+  SynthesizeOptions so;
+  so.effects = effects;
+  so.replicates = lab;
+  so.seed = seed;
+  so.runs.runs_dir = dir / "runs";
+  so.runs.jobs = 1;
+  so.runs.quiet = true;
+  const auto file = write(dir / "measured.toml", synthesize(loadMeasuredData(templ), so));
+  return loadMeasuredData(file);
+}
+
+DiagnoseOptions options(const std::filesystem::path& dir, std::vector<std::string> candidates) {
+  DiagnoseOptions o;
+  o.candidates = std::move(candidates);
+  o.replicates = kRuns;
+  o.runs.runs_dir = dir / "runs";
+  o.runs.jobs = 1;
+  o.runs.quiet = true;
+  return o;
+}
+
+/// Uniform draw in [lo, hi] from a fixed test seed (the suite is reproducible).
+double draw(std::uint64_t seed, double lo, double hi) {
+  std::mt19937_64 g(seed);
+  return lo + (hi - lo) * std::uniform_real_distribution<double>(0.0, 1.0)(g);
+}
+
+const char* kRolling = "seed_seed_rolling(spherical)";
+
+}  // namespace
+
+// ---------------------------------------------------------------- registry and file (fast)
+
+TEST(DiagnosisModel, ParametersAreAddressedByNameWithSeedAndWallGroups) {
+  Model m = loadModel(std::filesystem::path(SEEDDEM_SOURCE_DIR) / "metering/params/paper.toml");
+  const auto ss = parseParameter("pair(seed,seed).static_friction");
+  EXPECT_EQ(addressedPairs(m, ss).size(), 6u);  // 3 intra + 3 inter-shape pairs
+  EXPECT_DOUBLE_EQ(value(m, ss), 0.2);
+  const auto sw = parseParameter(" pair( seed , wall ).static_friction ");
+  EXPECT_EQ(sw.text, "pair(seed,wall).static_friction");
+  EXPECT_EQ(addressedPairs(m, sw).size(), 3u);
+  EXPECT_DOUBLE_EQ(value(m, sw), 0.459);
+  apply(m, sw, 0.6);
+  EXPECT_DOUBLE_EQ(value(m, sw), 0.6);
+  EXPECT_DOUBLE_EQ(value(m, ss), 0.2) << "seed-seed pairs untouched";
+  // Per-pair rolling friction differs across the seed pairs: reading the group is refused.
+  expectThrowContains([&] { (void)value(m, parseParameter("pair(seed,seed).rolling_friction")); },
+                      "different values");
+  EXPECT_DOUBLE_EQ(value(m, parseParameter("pair(prism,prism).rolling_friction")), 0.0032);
+  EXPECT_DOUBLE_EQ(value(m, parseParameter("pair(prism,horse-tooth).rolling_friction")), 0.0092);
+  // Material values; the discrete rolling model; the seed scales.
+  const auto g = parseParameter("material(seed).shear_modulus");
+  EXPECT_DOUBLE_EQ(value(m, g), 1.37e8);
+  const auto rm = parseParameter("pair(seed,seed).rolling_model");
+  EXPECT_TRUE(rm.discrete());
+  EXPECT_EQ(choice(m, rm), "standard");
+  apply(m, rm, "rvd");
+  EXPECT_EQ(choice(m, rm), "rvd");
+  expectThrowContains([&] { apply(m, rm, "sticky"); }, "unknown rolling model");
+  const auto t = parseParameter("seeds.thickness_scale(horse-tooth)");
+  apply(m, t, 1.2);
+  EXPECT_DOUBLE_EQ(m.seed_scale.thickness[0], 1.2);
+  expectThrowContains([&] { apply(m, parseParameter("seeds.size_scale"), 3.0); }, "[0.5, 2]");
+  // The changed model is a parameter file the runs load, with the values set.
+  const std::string text = paramsText(m);
+  const auto mt = metering::parseMaterials(text, "changed");
+  EXPECT_DOUBLE_EQ(mt.pair(mt.index("prism"), mt.index("plexiglass")).params.static_friction, 0.6);
+  EXPECT_EQ(mt.pair(mt.index("prism"), mt.index("prism")).params.rolling_model, dem::RollingModel::Rvd);
+  // Bad names say what is accepted.
+  expectThrowContains([] { (void)parseParameter("pair(seed,seed).stickiness"); }, "unknown pair key");
+  expectThrowContains([] { (void)parseParameter("friction"); }, "not a parameter name");
+  expectThrowContains([&] { (void)addressedPairs(m, parseParameter("pair(steel,seed).restitution")); },
+                      "no [[pairs]] entry");
+}
+
+TEST(DiagnosisModel, TheCatalogueHoldsTheCandidatesOfTheIssue) {
+  const Model m = loadModel(std::filesystem::path(SEEDDEM_SOURCE_DIR) / "metering/params/paper.toml");
+  const auto c = catalogue(m);
+  for (const char* n : {"seed_seed_friction", "seed_wall_friction", "seed_seed_rolling(horse-tooth)",
+                        "seed_seed_rolling(horse-tooth,prism)", "seed_wall_rolling", "seed_seed_restitution",
+                        "size_scale", "thickness_scale(horse-tooth)", "lift_speed", "angle_band", "rolling_model",
+                        "seed_seed_cohesion"}) {
+    bool found = false;
+    for (const auto& x : c) found = found || x.name == n;
+    EXPECT_TRUE(found) << n;
+  }
+  for (const auto& x : c) {
+    EXPECT_NO_THROW((void)parseParameter(x.parameter)) << x.name;
+    EXPECT_FALSE(x.effect.empty()) << x.name;
+    if (!x.discrete) {
+      EXPECT_LT(x.lo, x.hi) << x.name;
+      EXPECT_GT(x.step, 0.0) << x.name;
+    } else {
+      EXPECT_GE(x.choices.size(), 2u) << x.name;
+    }
+  }
+}
+
+TEST(DiagnosisData, MeasuredFileErrorsNameFileLineAndKey) {
+  const auto d = tempDir("file");
+  const std::string head = "[model]\nparams = \"" + (kData / "spheres.toml").string() + "\"\n";
+  auto load = [&](const std::string& body) { return loadMeasuredData(write(d / "m.toml", head + body)); };
+  expectThrowContains([&] { load("[[experiments]]\ntype = \"pile\"\n[experiments.measured]\nangle_deg = [1.0, 2.0]\n"); },
+                      "m.toml:4: experiments[0].type: unknown experiment type 'pile'");
+  expectThrowContains([&] { load("[[experiments]]\ntype = \"repose\"\nshap = \"prism\"\n[experiments.measured]\nangle_deg = [1.0, 2.0]\n"); },
+                      "experiments[0].shap: unknown setting");
+  expectThrowContains([&] { load("[[experiments]]\ntype = \"repose\"\n[experiments.measured]\nangle_deg = 25.3\n"); },
+                      "add angle_deg_sd");
+  expectThrowContains([&] { load("[[experiments]]\ntype = \"repose\"\n[experiments.measured]\nangle_sd = 0.4\n"); },
+                      "an sd without its observable");
+  // Replicates: mean and sample sd (n - 1); a mean with its sd: known sd, infinite dof.
+  const auto m = load("[[experiments]]\ntype = \"repose\"\nshape = \"prism\"\n[experiments.measured]\n"
+                      "angle_deg = [24.7, 25.9, 26.2, 24.7, 25.2]\npile_height_mm = 50.0\npile_height_mm_sd = 1.5\n");
+  ASSERT_EQ(m.experiments.size(), 1u);
+  const auto& a = m.experiments[0].measured[0];
+  EXPECT_NEAR(a.mean, 25.34, 1e-12);
+  EXPECT_NEAR(a.sd, 0.6877499545, 1e-9);  // Table 2's prism values: the sample sd
+  EXPECT_EQ(a.dof(), 4.0);
+  const auto& h = m.experiments[0].measured[1];
+  EXPECT_EQ(h.n, 1);
+  EXPECT_TRUE(std::isinf(h.dof()));
+  EXPECT_DOUBLE_EQ(h.varianceOfMean(), 2.25);
+  std::filesystem::remove_all(d);
+}
+
+TEST(DiagnosisData, TheShippedPaperDataLoads) {
+  const auto m = loadMeasuredData(std::filesystem::path(SEEDDEM_SOURCE_DIR) / "metering/params/paper_measured.toml");
+  EXPECT_EQ(m.experiments.size(), 4u);  // Table 2's three shapes and Table 4's seed box
+  EXPECT_EQ(m.observableCount(), 5u);
+  EXPECT_NEAR(m.experiments[0].measured[0].mean, 25.34, 1e-9);  // horse-tooth angles
+  EXPECT_NEAR(m.experiments[1].measured[0].mean, 23.52, 1e-9);
+  EXPECT_NEAR(m.experiments[2].measured[0].mean, 22.18, 1e-9);
+}
+
+// ---------------------------------------------------------------- hidden effects (slow)
+
+// A hidden rolling friction, drawn by the test from the upper part of the
+// candidate's range where the piles are steep enough to measure.
+TEST(DiagnosisSlow, FindsAHiddenRollingFriction) {
+  const auto dir = tempDir("rolling");
+  const double hidden = draw(21001, 0.26, 0.34);
+  const auto data = synth(kData / "small_piles.toml", {{kRolling, std::to_string(hidden)}}, dir);
+  const auto d = diagnose(data, options(dir, {kRolling, "seed_seed_friction", "size_scale"}));
+  std::printf("%s\nhidden %s = %.4f\n", diagnosisText(d).c_str(), kRolling, hidden);
+  ASSERT_EQ(d.verdict, "explained");
+  ASSERT_TRUE(d.cause);
+  const auto& c = d.candidates[*d.cause];
+  ASSERT_EQ(c.label(), kRolling);
+  EXPECT_LE(c.low[0], hidden);
+  EXPECT_GE(c.high[0], hidden);
+  const auto cat = catalogue(loadModel(kData / "spheres.toml"));
+  const auto it = std::find_if(cat.begin(), cat.end(), [](const Candidate& x) { return x.name == kRolling; });
+  ASSERT_NE(it, cat.end());
+  EXPECT_LT(c.high[0] - c.low[0], 0.5 * (it->hi - it->lo)) << "an interval over half the candidate's range says little";
+  EXPECT_LT(d.gain.misfit_after, d.gain.misfit_before);
+  EXPECT_LT(d.gain.held_out_after, d.gain.held_out_before);
+  EXPECT_TRUE(d.gain.verified_by_rerun);
+  std::filesystem::remove_all(dir);
+}
+
+// A hidden size scale (a coating the size measurement missed).
+TEST(DiagnosisSlow, FindsAHiddenSizeScale) {
+  const auto dir = tempDir("size");
+  const double hidden = draw(21002, 1.15, 1.25);
+  const auto data = synth(kData / "small_piles.toml", {{"size_scale", std::to_string(hidden)}}, dir);
+  const auto d = diagnose(data, options(dir, {kRolling, "seed_seed_friction", "size_scale"}));
+  std::printf("%s\nhidden size_scale = %.4f\n", diagnosisText(d).c_str(), hidden);
+  ASSERT_EQ(d.verdict, "explained");
+  const auto& c = d.candidates[*d.cause];
+  ASSERT_EQ(c.label(), "size_scale");
+  EXPECT_LE(c.low[0], hidden);
+  EXPECT_GE(c.high[0], hidden);
+  EXPECT_LT(c.high[0] - c.low[0], 0.5 * (1.25 - 0.8)) << "an interval over half the range says little";
+  std::filesystem::remove_all(dir);
+}
+
+// Two effects at once: rolling friction and size.
+TEST(DiagnosisSlow, FindsAHiddenTwoParameterCombination) {
+  const auto dir = tempDir("pair");
+  const double mu = draw(21003, 0.26, 0.32), s = draw(21004, 1.15, 1.22);
+  const auto data =
+      synth(kData / "small_piles.toml", {{kRolling, std::to_string(mu)}, {"size_scale", std::to_string(s)}}, dir);
+  const auto d = diagnose(data, options(dir, {kRolling, "seed_seed_friction", "size_scale"}));
+  std::printf("%s\nhidden %s = %.4f, size_scale = %.4f\n", diagnosisText(d).c_str(), kRolling, mu, s);
+  ASSERT_EQ(d.verdict, "explained");
+  const auto& c = d.candidates[*d.cause];
+  ASSERT_EQ(c.names.size(), 2u) << c.label();
+  for (size_t q = 0; q < 2; ++q) {
+    const double h = c.names[q] == "size_scale" ? s : mu;
+    EXPECT_TRUE(c.names[q] == "size_scale" || c.names[q] == kRolling) << c.names[q];
+    EXPECT_LE(c.low[q], h) << c.names[q];
+    EXPECT_GE(c.high[q], h) << c.names[q];
+    const double range = c.names[q] == "size_scale" ? 1.25 - 0.8 : 0.6;  // the catalogue's ranges
+    EXPECT_LT(c.high[q] - c.low[q], 0.5 * range) << c.names[q] << ": an interval over half the range says little";
+  }
+  std::filesystem::remove_all(dir);
+}
+
+// A hidden procedure of the comparison, not of the physics: the lab fitted
+// the lower half of the silhouette (10-50 % of the pile's height, drawn by
+// the test from the catalogue's bands other than the default). Found from the
+// stored silhouettes of the base runs, without new runs for the band.
+TEST(DiagnosisSlow, FindsAHiddenAngleBand) {
+  const auto dir = tempDir("band");
+  const std::vector<std::string> bands{"10:50", "0:100"};
+  std::mt19937_64 g(21006);
+  const std::string hidden = bands[std::uniform_int_distribution<size_t>(0, bands.size() - 1)(g)];
+  const auto data = synth(kData / "small_piles.toml", {{"angle_band", hidden}}, dir);
+  const auto d = diagnose(data, options(dir, {"angle_band", "seed_seed_friction"}));
+  std::printf("%s\nhidden angle_band = %s\n", diagnosisText(d).c_str(), hidden.c_str());
+  ASSERT_EQ(d.verdict, "explained");
+  const auto& c = d.candidates[*d.cause];
+  ASSERT_EQ(c.label(), "angle_band");
+  EXPECT_EQ(c.choice, hidden);
+  std::filesystem::remove_all(dir);
+}
+
+// No effect: nothing missed, no cause.
+TEST(DiagnosisSlow, NullControlIsConsistent) {
+  const auto dir = tempDir("null");
+  const auto data = synth(kData / "small_piles.toml", {}, dir);
+  const auto d = diagnose(data, options(dir, {kRolling, "size_scale"}));
+  std::printf("%s\n", diagnosisText(d).c_str());
+  EXPECT_EQ(d.verdict, "consistent");
+  EXPECT_FALSE(d.cause);
+  EXPECT_EQ(d.runs_made, kRuns);
+  // Asked again (a restarted diagnosis): every run is read back, none repeated, same answer.
+  const auto again = diagnose(data, options(dir, {kRolling, "size_scale"}));
+  EXPECT_EQ(again.runs_made, 0);
+  EXPECT_EQ(again.runs_reused, kRuns);
+  EXPECT_EQ(again.before.chi2, d.before.chi2);
+  std::filesystem::remove_all(dir);
+}
+
+// An effect outside the catalogue: the lab measured the pile's footprint to
+// its outermost seeds, 20 mm beyond the silhouette's base. No candidate
+// widens the base that much without changing the height or the angle
+// (size_scale at its range's end, 1.25, gives about 15 mm and a higher
+// pile): "unexplained", and no name.
+TEST(DiagnosisSlow, AnEffectOutsideTheCatalogueIsUnexplained) {
+  const auto dir = tempDir("outside");
+  auto data = synth(kData / "small_piles.toml", {}, dir);
+  for (auto& o : data.experiments[0].measured)
+    if (o.name == "pile_radius_mm") {
+      for (double& v : o.values) v += 20.0;
+      o.mean += 20.0;
+    }
+  const auto d = diagnose(data, options(dir, {kRolling, "seed_seed_friction", "size_scale"}));
+  std::printf("%s\n", diagnosisText(d).c_str());
+  EXPECT_EQ(d.verdict, "unexplained");
+  EXPECT_FALSE(d.cause);
+  int verified = 0;
+  for (const auto& c : d.candidates) verified += c.after ? 1 : 0;
+  EXPECT_GE(verified, 1) << "unexplained after trying, not because nothing was run";
+  std::filesystem::remove_all(dir);
+}
+
+// The pile's radius alone cannot tell larger seeds from less rolling
+// resistance on the floor: both widen the pile. The tool must say so and
+// recommend the observable that separates them (seeds that roll out on the
+// floor leave a flatter, lower pile; larger seeds a pile of the same angle),
+// and with that observable measured too it must name the hidden one.
+TEST(DiagnosisSlow, TwoIndistinguishableCandidatesAreSeparatedByTheRecommendedObservable) {
+  const auto dir = tempDir("tie");
+  const double hidden = draw(21005, 0.052, 0.062);  // seed_wall_rolling: 0.0931 in the model
+  const auto data = synth(kData / "small_piles_radius.toml", {{"seed_wall_rolling", std::to_string(hidden)}}, dir);
+  const auto opt = options(dir, {"size_scale", "seed_wall_rolling"});
+  const auto d = diagnose(data, opt);
+  std::printf("%s\nhidden seed_wall_rolling = %.4f\n", diagnosisText(d).c_str(), hidden);
+  ASSERT_EQ(d.verdict, "ambiguous");
+  EXPECT_FALSE(d.cause);
+  ASSERT_EQ(d.tied.size(), 1u);
+  ASSERT_TRUE(d.recommendation);
+  const std::string add = d.recommendation->observable;
+  EXPECT_TRUE(add == "angle_deg" || add == "pile_height_mm") << add;
+  EXPECT_GT(d.recommendation->separation, 3.0);
+  // The lab measures it too (the same synthetic lab, the same hidden effect).
+  std::ifstream in(kData / "small_piles_radius.toml");
+  std::stringstream text;
+  text << in.rdbuf();
+  const auto tmpl2 = write(dir / "template2.toml",
+                           std::regex_replace(text.str(), std::regex("params = \"spheres.toml\""),
+                                              "params = \"" + (kData / "spheres.toml").string() + "\"") +
+                               add + " = [1.0, 2.0]\n");
+  const auto data2 = synth(tmpl2, {{"seed_wall_rolling", std::to_string(hidden)}}, dir);
+  const auto d2 = diagnose(data2, opt);
+  std::printf("%s\n", diagnosisText(d2).c_str());
+  ASSERT_EQ(d2.verdict, "explained");
+  const auto& c = d2.candidates[*d2.cause];
+  ASSERT_EQ(c.label(), "seed_wall_rolling");
+  EXPECT_LE(c.low[0], hidden);
+  EXPECT_GE(c.high[0], hidden);
+  std::filesystem::remove_all(dir);
+}
+
+// ---------------------------------------------------------------- command line (fast)
+
+TEST(DiagnosisCli, ListsCandidatesAndRefusesBadInputWithStatusTwo) {
+  const auto d = tempDir("cli");
+  const std::string exe = SEEDDEM_SEEDDEM_EXE;
+  const auto out = (d / "out.txt").string();
+  auto run = [&](const std::string& args) {
+    const int rc = std::system((exe + " " + args + " > " + out + " 2>&1").c_str());
+    std::ifstream in(out);
+    std::stringstream s;
+    s << in.rdbuf();
+    return std::make_pair(WEXITSTATUS(rc), s.str());
+  };
+  auto [rc, text] = run("diagnose --list-candidates");
+  EXPECT_EQ(rc, 0) << text;
+  for (const char* n : {"seed_seed_friction", "seed_seed_cohesion", "angle_band", "lift_speed", "size_scale"})
+    EXPECT_NE(text.find(n), std::string::npos) << n;
+  std::tie(rc, text) = run("synthesize --measured " + (kData / "small_piles.toml").string() + " --effect size_scale --out " +
+                           (d / "x.toml").string());
+  EXPECT_EQ(rc, 2);
+  EXPECT_NE(text.find("expected NAME=VALUE"), std::string::npos) << text;
+  std::tie(rc, text) = run("synthesize --measured " + (kData / "small_piles.toml").string() +
+                           " --effect friction=0.3 --out " + (d / "x.toml").string());
+  EXPECT_EQ(rc, 2);
+  EXPECT_NE(text.find("not a parameter name"), std::string::npos) << text;
+  write(d / "bad.toml", "[model]\nparams = \"" + (kData / "spheres.toml").string() +
+                            "\"\n[[experiments]]\ntype = \"repose\"\nseeds = \"many\"\n[experiments.measured]\n"
+                            "angle_deg = [1.0, 2.0]\n");
+  std::tie(rc, text) = run("diagnose " + (d / "bad.toml").string() + " --candidates size_scale -q");
+  EXPECT_EQ(rc, 2);
+  EXPECT_NE(text.find("bad.toml:5: experiments[0].seeds"), std::string::npos) << text;
+  EXPECT_FALSE(std::filesystem::exists(d / "x.toml"));
+  std::filesystem::remove_all(d);
+}
