@@ -12,6 +12,7 @@
 #include <filesystem>
 
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -75,18 +76,30 @@ rolling_friction = 0.0931
 
 struct Timing {
   double steps_per_s, sphere_steps_per_s, contacts_per_s, contacts_per_step;
+  double cpu_s;  ///< CPU time of the process over the timed steps [s] (all threads, spin waits included)
 };
+
+/// CPU time of this process [s]: unlike the wall time it does not grow when
+/// other programs share the cores, so 1-thread rates stay comparable on a
+/// busy machine (the benchmark's "cpu" columns).
+double processCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
 
 Timing timeSteps(dem::Simulation& sim, long steps) {
   long contacts = 0;
+  const double c0 = processCpuSeconds();
   const auto t0 = std::chrono::steady_clock::now();
   for (long k = 0; k < steps; ++k) {
     sim.step();
     contacts += static_cast<long>(sim.activeContactCount());
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double cpu = processCpuSeconds() - c0;
   return {static_cast<double>(steps) / wall, static_cast<double>(steps * static_cast<long>(sim.spheres().size())) / wall,
-          static_cast<double>(contacts) / wall, static_cast<double>(contacts) / static_cast<double>(steps)};
+          static_cast<double>(contacts) / wall, static_cast<double>(contacts) / static_cast<double>(steps), cpu};
 }
 
 }  // namespace
@@ -212,6 +225,11 @@ box_max = [0.06, 0.06, 0.37]
       std::printf("  (%ld neighbour-list rebuilds in the timed steps)\n", sim.neighborRebuilds() - rebuilds0);
       std::printf("  %d thread(s): %8.0f steps/s  %.3e sphere-steps/s  %.3e contacts/s  (%.0f contacts/step)\n", threads,
                   t.steps_per_s, t.sphere_steps_per_s, t.contacts_per_s, t.contacts_per_step);
+      // CPU time: with 1 thread the rate a busy machine does not distort.
+      std::printf("  %d thread(s): cpu %.3f s, %8.0f steps per cpu-second, %.1f ns cpu per active contact; "
+                  "state after: KE %.17g J\n",
+                  threads, t.cpu_s, static_cast<double>(steps) / t.cpu_s,
+                  1e9 * t.cpu_s / (t.contacts_per_step * static_cast<double>(steps)), sim.kineticEnergy());
       if (out)
         out << c.name << "," << sim.bodies().size() << "," << sim.spheres().size() << "," << threads << ","
             << sim.timeStep() << "," << t.contacts_per_step << "," << t.steps_per_s << "," << t.sphere_steps_per_s << ","
