@@ -2,7 +2,7 @@
 //   seeddem run SCENARIO.toml [--threads N] [--output FILE] [--quiet]
 //   seeddem shapes [--sampled N --seed K]   shape report of the seed clump models
 //   seeddem timestep SCENARIO.toml          time-step estimates only
-//   seeddem repose [--shape S --seeds N --mu-r X --seed K --json F]   angle-of-repose test
+//   seeddem repose [--shape S --seeds N --mu-r X --set NAME=VALUE --seed K --json F]   angle-of-repose test
 //   seeddem calibrate repose --shape S --mu-r LIST --measured M --replicates R [--json F]
 //   seeddem summarize repose PATH... [--json F] [--lift-svg F]  tables of repose run records
 //   seeddem mesh repose|seed-meter --dir DIR    parametric device meshes
@@ -115,10 +115,20 @@ int main(int argc, char** argv) {
                      "fit band of the angle, LOW:HIGH in % of the pile height (default 20:80; docs/repose_angle.md)");
   repose->add_option("--mix", rc.mix_ratio, "mix ratio horse-tooth prism spherical")->expected(3)->capture_default_str();
   repose->add_option("--seeds", rc.seeds, "number of seeds")->capture_default_str();
-  repose->add_option("--mu-r", mu_r, "seed-seed rolling friction of the chosen shape (all shapes for mix)");
-  repose->add_option("--mu-r-pair", pair_mu, "inter-shape rolling friction, e.g. horse-tooth:prism=0.0092 (repeatable)");
+  repose->add_option("--mu-r", mu_r,
+                     "seed-seed rolling friction of the chosen shape (all shapes for mix): pair(S,S).rolling_friction");
+  repose->add_option("--mu-r-pair", pair_mu,
+                     "inter-shape rolling friction, e.g. horse-tooth:prism=0.0092 (repeatable): pair(A,B).rolling_friction");
+  std::vector<std::string> repose_set;
+  repose->add_option("--set", repose_set,
+                     "set a parameter by name, NAME=VALUE (repeatable): pair(A,B).static_friction | rolling_friction | "
+                     "restitution | cohesion_energy_density | rolling_damping | rolling_model, material(X).shear_modulus "
+                     "| density, seeds.size_scale, seeds.thickness_scale(SHAPE), procedure.lift_speed; A, B, X: a "
+                     "material, seed or wall (docs/usage.md)")
+      ->take_all()
+      ->expected(1);
   repose->add_option("--seed", rc.seed, "random seed")->capture_default_str();
-  repose->add_option("--lift-speed", rc.lift_speed, "cylinder lift speed [m/s]")->capture_default_str();
+  auto* repose_lift = repose->add_option("--lift-speed", rc.lift_speed, "cylinder lift speed [m/s]")->capture_default_str();
   repose->add_option("--params", rc.params, "materials and pairs file (default metering/params/paper.toml)");
   repose->add_option("--cylinder", rc.cylinder, "tube mesh (default meshes/repose/cylinder.stl)");
   repose->add_option("--rate", rc.rate, "seed generation rate [1/s]")->capture_default_str();
@@ -135,11 +145,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   repose->add_option("--stiffness-scale", rc.stiffness_scale, "multiply the seed shear modulus (reduced-stiffness option)")
       ->capture_default_str();
-  repose->add_option("--size-scale", rc.seed_scale.size,
-                     "multiply every sampled seed size and the sphere diameter (a diagnosis's size_scale)")
-      ->capture_default_str();
+  auto* repose_size = repose->add_option("--size-scale", rc.seed_scale.size,
+                                         "multiply every sampled seed size and the sphere diameter (a diagnosis's size_scale)")
+                          ->capture_default_str();
   std::vector<double> thickness_scale;
-  repose->add_option("--thickness-scale", thickness_scale,
+  auto* repose_thick = repose->add_option("--thickness-scale", thickness_scale,
                      "multiply the thickness of horse-tooth, prism, spherical (H P S; a diagnosis's thickness_scale)")
       ->expected(3);
   repose->add_option("--time-step", rc.time_step, "time step [s] (default: recommended)");
@@ -339,6 +349,20 @@ int main(int argc, char** argv) {
       rc.adaptive_lift_step = lift_step == "adaptive";
       if (!thickness_scale.empty())
         std::copy(thickness_scale.begin(), thickness_scale.end(), rc.seed_scale.thickness.begin());
+      // --set NAME=VALUE through the parameter registry; those of the
+      // parameter file are checked against it here, before the run.
+      for (const auto& text : repose_set) {
+        metering::addReposeSetting(rc, text);
+        const auto& s = rc.parameters.back();
+        using metering::experiment::Target;
+        const CLI::Option* same = s.parameter.target == Target::SizeScale        ? repose_size
+                                  : s.parameter.target == Target::ThicknessScale ? repose_thick
+                                  : s.parameter.target == Target::LiftSpeed      ? repose_lift
+                                                                                 : nullptr;
+        if (same && same->count() > 0)
+          throw dem::InputError(s.origin + ": " + same->get_name() + " sets it too; give one of them");
+      }
+      if (!rc.parameters.empty()) (void)metering::reposeMaterials(rc);
       const auto r = metering::runRepose(rc);
       if (r.stopped) {
         std::printf("%s; to continue, run the same command with --resume %s (without --stop-at, or with a later one)\n",

@@ -1,4 +1,4 @@
-// seeddem seedbox [--device F] [--params F] [--seeds N] [--mix H:P:S] [--seed K] ... [-o F.h5]
+// seeddem seedbox [--device F] [--params F] [--set NAME=VALUE ...] [--seeds N] [--mix H:P:S] [--seed K] ... [-o F.h5]
 //                 [--checkpoint F [--checkpoint-every S]] [--resume F] [--stop-at T] [--wall-limit S]
 #include "metering/app/Commands.hpp"
 #include "metering/experiment/RunRecord.hpp"
@@ -19,6 +19,7 @@ Subcommand addSeedboxCommand(CLI::App& parent) {
     std::string device, params, mix = "43:12:10", json, png;
     double plate_rpm = 0.0;
     std::vector<double> thickness;  // --thickness-scale H P S
+    std::vector<std::string> set;   // --set NAME=VALUE
   };
   auto o = std::make_shared<Options>();
   Subcommand c;
@@ -34,12 +35,20 @@ Subcommand addSeedboxCommand(CLI::App& parent) {
   s->add_option("--insert-speed", o->cfg.insert_speed, "initial downward speed of generated seeds [m/s]")
       ->capture_default_str();
   auto* rpm = s->add_option("--plate-rpm", o->plate_rpm, "turn the seed plate at this speed (default: still)");
+  s->add_option("--set", o->set,
+                "set a parameter by name, NAME=VALUE (repeatable): pair(A,B).static_friction | rolling_friction | "
+                "restitution | cohesion_energy_density | rolling_damping | rolling_model, material(X).shear_modulus | "
+                "density, seeds.size_scale, seeds.thickness_scale(SHAPE); A, B, X: a material, seed or wall "
+                "(docs/usage.md)")
+      ->take_all()
+      ->expected(1);
   s->add_option("--stiffness-scale", o->cfg.stiffness_scale, "multiply the seed shear moduli")->capture_default_str();
-  s->add_option("--size-scale", o->cfg.seed_scale.size, "multiply every sampled seed size (a diagnosis's size_scale)")
-      ->capture_default_str();
-  s->add_option("--thickness-scale", o->thickness,
-                "multiply the thickness of horse-tooth, prism, spherical (H P S; a diagnosis's thickness_scale)")
-      ->expected(3);
+  auto* size = s->add_option("--size-scale", o->cfg.seed_scale.size,
+                             "multiply every sampled seed size (a diagnosis's size_scale)")
+                   ->capture_default_str();
+  auto* thick = s->add_option("--thickness-scale", o->thickness,
+                              "multiply the thickness of horse-tooth, prism, spherical (H P S; a diagnosis's thickness_scale)")
+                    ->expected(3);
   s->add_option("--time-limit", o->cfg.time_limit, "simulated time limit [s]")->capture_default_str();
   s->add_option("-t,--threads", o->cfg.threads, "OpenMP threads (0 = automatic: all cores alone, shared with other live seeddem runs)");
   s->add_option("--json", o->json, "write the run record (JSON)");
@@ -53,12 +62,20 @@ Subcommand addSeedboxCommand(CLI::App& parent) {
   s->add_option("--wall-limit", o->cfg.wall_limit,
                 "[s] stop with a checkpoint after this much wall time (exit status 4)");
   s->add_flag("-q,--quiet", o->cfg.quiet, "no progress output");
-  c.run = [o, rpm]() -> int {
+  c.run = [o, rpm, size, thick]() -> int {
     auto& cfg = o->cfg;
     cfg.device = o->device;
     cfg.params = o->params;
     cfg.mix = experiment::parseMix(o->mix);
     if (!o->thickness.empty()) std::copy(o->thickness.begin(), o->thickness.end(), cfg.seed_scale.thickness.begin());
+    for (const auto& text : o->set) {
+      seedbox::addSeedboxSetting(cfg, text);
+      const auto t = cfg.parameters.back().parameter.target;
+      if ((t == experiment::Target::SizeScale && size->count() > 0) ||
+          (t == experiment::Target::ThicknessScale && thick->count() > 0))
+        throw dem::InputError(cfg.parameters.back().origin + ": " + (t == experiment::Target::SizeScale ? "--size-scale" : "--thickness-scale") +
+                              " sets it too; give one of them");
+    }
     if (rpm->count() > 0) cfg.plate_rpm = o->plate_rpm;
     cfg.png = o->png;
     // Check the settings and the outputs before the run; runSeedbox checks

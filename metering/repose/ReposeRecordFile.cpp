@@ -1,6 +1,7 @@
 #include "metering/repose/ReposeRecordFile.hpp"
 
 #include "dem/SeedShapes.hpp"
+#include "metering/experiment/ParameterName.hpp"
 #include "metering/experiment/RunRecord.hpp"
 
 #include <cerrno>
@@ -83,6 +84,13 @@ void checkKeys(const nlohmann::json& j, const std::string& where) {
          "{\"row_spacing\": number, \"extra_rows\": integer}");
   }
   if (j.contains("scenario_digest")) need("scenario_digest", j["scenario_digest"].is_string(), "a digest string");
+  if (j.contains("parameters_set")) {  // `repose --set`: {"NAME": value}, every name one of the registry's
+    try {
+      (void)experiment::settingsFromJson(j["parameters_set"], where);
+    } catch (const dem::InputError& e) {
+      throw ReposeRecordError(Kind::Invalid, e.what());
+    }
+  }
   if (j.contains("rolling_friction")) {
     need("rolling_friction", j["rolling_friction"].is_array(), "a list");
     for (const auto& e : j["rolling_friction"])

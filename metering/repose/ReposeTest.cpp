@@ -2,6 +2,7 @@
 
 #include "metering/experiment/Checkpoint.hpp"
 #include "metering/experiment/CoreShare.hpp"
+#include "metering/experiment/Parameters.hpp"
 #include "metering/experiment/RestCriterion.hpp"
 #include "metering/experiment/SeedMix.hpp"
 #include "metering/experiment/TimeStepProbe.hpp"
@@ -32,6 +33,8 @@
 #include <fstream>
 #include <limits>
 #include <numeric>
+#include <set>
+#include <span>
 #include <type_traits>
 
 namespace seeddem::metering {
@@ -68,29 +71,122 @@ std::vector<dem::SeedShape> shapeSequence(const ReposeConfig& cfg, dem::Rng& rng
   return experiment::shapeSequence(cfg.seeds, {cfg.mix_ratio[0], cfg.mix_ratio[1], cfg.mix_ratio[2]}, rng);
 }
 
-void setRolling(dem::MaterialTable& m, const std::string& a, const std::string& b, double mu) {
-  dem::PairParameters p = m.pair(m.index(a), m.index(b)).params;
-  p.rolling_friction = mu;
-  m.setPair(a, b, p);
-}
-
-
-}  // namespace
-
-dem::MaterialTable reposeMaterials(const ReposeConfig& cfg) {
-  dem::MaterialTable mt = loadMaterials(cfg.params.empty() ? dataFile("metering/params/paper.toml") : cfg.params);
+/// The materials a repose run uses: its seed shapes' (a "sphere" run the
+/// spherical seeds', a mix those of positive weight) and plexiglass.
+std::set<std::string> usedMaterials(const ReposeConfig& cfg) {
+  std::set<std::string> out{"plexiglass"};
   const char* shape_names[3] = {"horse-tooth", "prism", "spherical"};
-  // The seed materials this run can use: a "sphere" run only the spherical
-  // seeds', a single shape its own, a mix those of positive weight.
   for (size_t k = 0; k < 3; ++k) {
     const std::string s = shape_names[k];
     bool used = true;
     if (cfg.shape == kSphereShape) used = s == "spherical";
     else if (cfg.shape == "mix") used = k >= cfg.mix_ratio.size() || cfg.mix_ratio[k] > 0.0;
     else if (const auto shape = dem::parseSeedShape(cfg.shape)) used = s == dem::toString(*shape);
-    if (used && !mt.find(s)) throw InputError("repose: the parameter file must define material '" + s + "'");
+    if (used) out.insert(s);
   }
+  return out;
+}
+
+/// pair(a,b).rolling_friction = mu, given by `origin` (a shorthand).
+experiment::Setting rollingSetting(const std::string& a, const std::string& b, double mu, const std::string& origin) {
+  experiment::Setting s;
+  try {
+    s.parameter = experiment::parseParameter("pair(" + a + "," + b + ").rolling_friction");
+  } catch (const InputError& e) {
+    throw InputError(origin + ": " + e.what());
+  }
+  s.number = mu;
+  s.origin = origin;
+  return s;
+}
+
+/// The parameter file's settings of cfg.parameters (pairs, materials).
+std::vector<experiment::Setting> fileSettings(const ReposeConfig& cfg) {
+  std::vector<experiment::Setting> out;
+  for (const auto& s : cfg.parameters)
+    if (s.parameter.inParameterFile()) out.push_back(s);
+  return out;
+}
+
+}  // namespace
+
+std::span<const experiment::Target> reposeSettingTargets() {
+  using experiment::Target;
+  static constexpr Target kTargets[] = {Target::PairValue, Target::PairModel,      Target::MaterialValue,
+                                        Target::SizeScale, Target::ThicknessScale, Target::LiftSpeed};
+  return kTargets;
+}
+
+void addReposeSetting(ReposeConfig& cfg, const std::string& text) {
+  experiment::Setting s = experiment::parseSetting(text, reposeSettingTargets(), "seeddem repose");
+  for (const auto& t : cfg.parameters)
+    if (t.parameter.text == s.parameter.text)
+      throw InputError(s.origin + ": " + s.parameter.text + " is set twice (also by " + t.origin + ")");
+  using experiment::Target;
+  switch (s.parameter.target) {
+    case Target::SizeScale: cfg.seed_scale.size = s.number; break;
+    case Target::ThicknessScale:
+      cfg.seed_scale.thickness[static_cast<size_t>(experiment::mixIndex(*dem::parseSeedShape(s.parameter.a)))] =
+          s.number;
+      break;
+    case Target::LiftSpeed: cfg.lift_speed = s.number; break;
+    default: break;  // the parameter file's: applied by reposeMaterials
+  }
+  cfg.parameters.push_back(std::move(s));
+}
+
+dem::MaterialTable reposeMaterials(const ReposeConfig& cfg) {
+  const std::filesystem::path file = cfg.params.empty() ? dataFile("metering/params/paper.toml") : cfg.params;
+  dem::MaterialTable mt = loadMaterials(file);
+  const char* shape_names[3] = {"horse-tooth", "prism", "spherical"};
+  // The seed materials this run can use: a "sphere" run only the spherical
+  // seeds', a single shape its own, a mix those of positive weight.
+  const std::set<std::string> used = usedMaterials(cfg);
+  for (const char* s : shape_names)
+    if (used.count(s) && !mt.find(s)) throw InputError("repose: the parameter file must define material '" + std::string(s) + "'");
   if (!mt.find("plexiglass")) throw InputError("repose: the parameter file must define material 'plexiglass'");
+  // --mu-r, --mu-r-pair and --set: settings of the parameter file, through
+  // the registry (one code path); none: the file as loaded.
+  std::vector<experiment::Setting> settings;
+  if (cfg.mu_r) {
+    const std::string origin = fmt::format("--mu-r {:g}", *cfg.mu_r);
+    if (cfg.shape == "mix") {
+      for (const char* s : shape_names)
+        if (mt.find(s)) settings.push_back(rollingSetting(s, s, *cfg.mu_r, origin));
+    } else if (cfg.shape == kSphereShape) {
+      // the spheres are of the spherical seeds' material
+      settings.push_back(rollingSetting("spherical", "spherical", *cfg.mu_r, origin));
+    } else {
+      const auto shape = dem::parseSeedShape(cfg.shape);
+      if (!shape)
+        throw InputError("repose: unknown shape '" + cfg.shape + "' (expected " + dem::seedShapeNames() + ", mix or " +
+                         kSphereShape + ")");
+      const std::string n(dem::toString(*shape));
+      settings.push_back(rollingSetting(n, n, *cfg.mu_r, origin));
+    }
+  }
+  for (const auto& [a, b, mu] : cfg.pair_mu_r) {
+    if (!(mu >= 0.0)) throw InputError("repose: pair rolling friction must be >= 0");
+    settings.push_back(rollingSetting(a, b, mu, fmt::format("--mu-r-pair {}:{}={:g}", a, b, mu)));
+  }
+  const std::vector<experiment::Setting> set = fileSettings(cfg);
+  settings.insert(settings.end(), set.begin(), set.end());
+  if (settings.empty() && cfg.stiffness_scale == 1.0) return mt;
+  if (!settings.empty()) {
+    experiment::Model m = experiment::loadModel(file);
+    for (const auto& s : set) {
+      experiment::checkSettingUsed(m, s, used);  // a --set that changes nothing this run uses is refused
+      if (cfg.stiffness_scale != 1.0 && s.parameter.target == experiment::Target::MaterialValue &&
+          s.parameter.key == "shear_modulus")
+        for (const auto& x : experiment::addressedMaterials(m, s.parameter))
+          if (x != "plexiglass")
+            throw InputError(s.origin + ": --stiffness-scale " + fmt::format("{:g}", cfg.stiffness_scale) +
+                             " would multiply the shear modulus of " + x +
+                             " that this sets; give the modulus you want with --set alone");
+    }
+    experiment::applySettings(m, settings);
+    mt = experiment::materialTable(m);
+  }
   if (cfg.stiffness_scale != 1.0) {
     dem::MaterialTable scaled;
     for (int i = 0; i < mt.size(); ++i) {
@@ -102,25 +198,6 @@ dem::MaterialTable reposeMaterials(const ReposeConfig& cfg) {
       for (int j = i; j < mt.size(); ++j)
         if (mt.hasPair(i, j)) scaled.setPair(i, j, mt.pair(i, j).params);
     mt = std::move(scaled);
-  }
-  if (cfg.mu_r) {
-    if (cfg.shape == "mix") {
-      for (const char* s : shape_names)
-        if (mt.find(s)) setRolling(mt, s, s, *cfg.mu_r);
-    } else if (cfg.shape == kSphereShape) {
-      setRolling(mt, "spherical", "spherical", *cfg.mu_r);  // the spheres are of the spherical seeds' material
-    } else {
-      const auto shape = dem::parseSeedShape(cfg.shape);
-      if (!shape)
-        throw InputError("repose: unknown shape '" + cfg.shape + "' (expected " + dem::seedShapeNames() + ", mix or " +
-                         kSphereShape + ")");
-      const std::string n(dem::toString(*shape));
-      setRolling(mt, n, n, *cfg.mu_r);
-    }
-  }
-  for (const auto& [a, b, mu] : cfg.pair_mu_r) {
-    if (!(mu >= 0.0)) throw InputError("repose: pair rolling friction must be >= 0");
-    setRolling(mt, a, b, mu);
   }
   return mt;
 }
@@ -651,12 +728,14 @@ std::string fileDigest(const std::filesystem::path& file) {
 
 namespace {
 /// The parameter file as loaded (no --mu-r, pair overrides or stiffness
-/// scale), without the seed-seed rolling friction that the record carries in
-/// its own table: comments, layout and the calibrated values do not split
-/// tests that are the same.
+/// scale; with the --set values of pairs and materials, so that a run with
+/// them is another scenario), without the seed-seed rolling friction that
+/// the record carries in its own table: comments, layout and the calibrated
+/// values do not split tests that are the same.
 std::string materialsText(const ReposeConfig& c) {
   ReposeConfig plain;
   plain.params = c.params;
+  plain.parameters = c.parameters;
   plain.shape = c.shape;  // the materials the run needs (the text is the file's either way)
   plain.mix_ratio = c.mix_ratio;
   const dem::MaterialTable mt = reposeMaterials(plain);
@@ -776,6 +855,9 @@ std::string reposeRunKey(const ReposeConfig& c) {
   // Only for the sphere shape, so that every other run's key stays as it was.
   if (const auto d = sphereDiameter(c)) k["sphere_diameter"] = *d;
   if (!c.seed_scale.isDefault()) k["seed_scale"] = c.seed_scale.toJson();  // likewise: only when set
+  // --set of the parameter file's values (pairs, materials), likewise only
+  // when there are any; the seeds' and the lift speed's are their own keys.
+  if (const auto set = experiment::settingsJson(c.parameters, true); !set.empty()) k["parameters_set"] = set;
   return k.dump();
 }
 
@@ -809,6 +891,7 @@ nlohmann::json reposeRecord(const ReposeConfig& cfg, const ReposeResult& r) {
   j["spheres"] = r.spheres;
   j["lift_speed_m_s"] = cfg.lift_speed;
   if (cfg.mu_r) j["mu_r"] = *cfg.mu_r;
+  if (!cfg.parameters.empty()) j["parameters_set"] = experiment::settingsJson(cfg.parameters);  // every --set
   for (const auto& [a, b, mu] : r.rolling_friction) j["rolling_friction"].push_back({{"pair", {a, b}}, {"mu_r", mu}});
   if (cfg.shape == "mix") j["mix_ratio"] = cfg.mix_ratio;
   j["stiffness_scale"] = cfg.stiffness_scale;
@@ -1013,21 +1096,7 @@ nlohmann::json silhouettesJson(const ReposeAngleResult& a) {
   return {{"pixel_m", a.pixel}, {"largest_radius_m", a.largest_radius}, {"views", views}};
 }
 
-std::pair<double, double> parseAngleBand(const std::string& text) {
-  const auto colon = text.find(':');
-  auto num = [&](const std::string& t) {
-    const auto v = io::parseFiniteNumber(t);
-    if (!v)
-      throw InputError("--angle-band '" + text + "': '" + t + "' is not a number (expected LOW:HIGH in % of the pile height, e.g. 20:80)");
-    return *v;
-  };
-  if (colon == std::string::npos)
-    throw InputError("--angle-band '" + text + "': expected LOW:HIGH in % of the pile height, e.g. 20:80");
-  const double lo = num(text.substr(0, colon)), hi = num(text.substr(colon + 1));
-  if (!(lo >= 0.0 && lo < hi && hi <= 100.0))
-    throw InputError("--angle-band '" + text + "': need 0 <= LOW < HIGH <= 100 (% of the pile height)");
-  return {lo / 100.0, hi / 100.0};
-}
+std::pair<double, double> parseAngleBand(const std::string& text) { return experiment::parsePercentBand(text); }
 
 std::optional<ReposeAngleResult> remeasureRecord(const nlohmann::json& j, double band_low, double band_high,
                                                  std::string& why) {

@@ -8,12 +8,14 @@
 #include "dem/SeedShapes.hpp"
 #include "dem/Simulation.hpp"
 #include "metering/repose/ReposeAngle.hpp"
+#include "metering/experiment/ParameterName.hpp"
 #include "metering/experiment/SeedScale.hpp"
 
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
 #include <optional>
+#include <span>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -41,10 +43,20 @@ struct ReposeConfig {
   std::filesystem::path params;    ///< materials + pairs; empty = metering/params/paper.toml
   std::filesystem::path cylinder;  ///< tube mesh (mm); empty = meshes/repose/cylinder.stl
   double tube_inner_radius = 0.025;  ///< [m] for the insertion region and "inside" counts
-  /// Seed-seed rolling friction of the chosen shape (all intra-shape pairs for mix).
+  /// Seed-seed rolling friction of the chosen shape (all intra-shape pairs
+  /// for mix): "--mu-r X", a shorthand of pair(S,S).rolling_friction = X per
+  /// shape S, applied through the parameter registry as `parameters` are.
   std::optional<double> mu_r;
   /// Inter-shape overrides: ("horse-tooth", "prism", 0.0092) etc.
+  /// ("--mu-r-pair A:B=X", a shorthand of pair(A,B).rolling_friction = X).
   std::vector<std::tuple<std::string, std::string, double>> pair_mu_r;
+  /// Parameters set by name ("--set NAME=VALUE", experiment/ParameterName.hpp;
+  /// add them with addReposeSetting). Those of the parameter file (pairs,
+  /// materials) are applied to it by reposeMaterials, in the run key
+  /// (`parameters_set`) and the scenario digest only when there are any;
+  /// seeds.* and procedure.lift_speed are kept here for the record and
+  /// have set `seed_scale` and `lift_speed`, which are their keys.
+  std::vector<experiment::Setting> parameters;
   std::uint64_t seed = 1;
   /// Lift speed [m/s]. Default 0.005 m/s, a practical choice, not a speed
   /// shown to be quasi-static (docs/validation.md, "lift speed"): for
@@ -53,7 +65,7 @@ struct ReposeConfig {
   /// [-2.55, +2.48]. Neither is decided against the +-1 deg criterion.
   /// Records made at the earlier default (0.01 m/s) say so in their
   /// `lift_speed_m_s` and are grouped apart.
-  double lift_speed = 0.005;
+  double lift_speed = experiment::kDefaultLiftSpeed;
   double fill_bottom = 0.30;       ///< [m] insertion slab inside the tube (paper: 300 mm above the floor)
   double fill_top = 0.39;          ///< [m]
   double rate = 500.0;             ///< [seeds/s] (paper: 500 seeds/s)
@@ -207,10 +219,26 @@ inline constexpr double kCarriedWindow = 0.5;
 bool liftCanEnd(const TubeCount& c, bool tube_clear, int carried_limit, double t, double& held_since);
 
 /// The material table a repose run uses: the parameter file (default
-/// metering/params/paper.toml), the stiffness scale, --mu-r (mix: every
-/// shape's own pair) and the pair overrides. InputError for a bad file,
-/// missing materials or pairs, or a bad override.
+/// metering/params/paper.toml) with --mu-r (mix: every shape's own pair),
+/// the pair overrides and the parameter file's `parameters` applied through
+/// the registry (experiment/Parameters.hpp; two of them that set one entry
+/// are refused, so the order does not matter), then the stiffness scale
+/// (every material but plexiglass). Without any of them: the file as
+/// loaded. InputError for a bad file, missing materials or pairs, a setting
+/// that addresses nothing this run uses, or a bad override.
 dem::MaterialTable reposeMaterials(const ReposeConfig& cfg);
+
+/// The registry parameters `seeddem repose --set` takes: the pairs' and
+/// materials' values, the seed scales, procedure.lift_speed.
+std::span<const experiment::Target> reposeSettingTargets();
+
+/// Adds "NAME=VALUE" (a --set) to cfg.parameters: parsed and range-checked
+/// (InputError naming --set and what it takes); seeds.size_scale,
+/// seeds.thickness_scale(S) and procedure.lift_speed also set cfg.seed_scale
+/// and cfg.lift_speed. The parameter file's settings are checked against the
+/// file by reposeMaterials (an unknown material, a pair the run does not
+/// use, two settings of one entry).
+void addReposeSetting(ReposeConfig& cfg, const std::string& text);
 
 /// Seed-seed rolling friction per shape pair present in `mt`, as
 /// (shape, shape, mu_r) in a fixed order (the record's `rolling_friction`).
@@ -255,13 +283,16 @@ std::string fileDigest(const std::filesystem::path& file);
 /// a run, and a checkpoint resumes one, only if this matches exactly. Not the
 /// thread count (results do not depend on it) nor output options. The
 /// sphere diameter ("sphere_diameter") is in it only for the "sphere" shape,
-/// so that the keys of the other shapes are those of runs made before it.
+/// so that the keys of the other shapes are those of runs made before it;
+/// likewise the parameter file's --set values ("parameters_set", by
+/// canonical name) only when there are any.
 std::string reposeRunKey(const ReposeConfig& cfg);
 
 /// The settings that shape a pile but that a run record's other keys do not
 /// carry, as canonical JSON text: the materials and pairs as loaded from the
-/// parameter file (digest of the values, without the seed-seed rolling
-/// friction, which the record carries), the tube mesh by content, tube
+/// parameter file with the --set values of pairs and materials applied
+/// (digest of the values, without the seed-seed rolling friction, which the
+/// record carries), the tube mesh by content, tube
 /// radius, fill slab, rate and insertion speed, rest and settle criteria,
 /// tube clearance, the sampling interval (rest and the lift start are
 /// checked on it), a fixed time step, and the angle measurement. Left out:
@@ -277,7 +308,8 @@ std::string reposeScenarioDigest(const ReposeConfig& cfg);
 /// Machine-readable summary (issue 4 keys: angle_deg, angle_sd_deg, angles_deg,
 /// pile_height_mm, pile_radius_mm, settled, settle_time_s, seeds, steps, wall_time_s, ...;
 /// the fill in `scenario`: fill_m, rate_per_s, insert_speed_m_s; a "sphere"
-/// run adds sphere_diameter_m).
+/// run adds sphere_diameter_m; a run with --set adds `parameters_set`,
+/// {"NAME": value} of every setting).
 /// The record's content as text (reposeRecord(cfg, r).dump(2)); a file is
 /// written with writeReposeRecord (ReposeRecordFile.hpp), which adds the
 /// experiment layer's keys.

@@ -12,6 +12,7 @@
 #include "metering/scenario/WallFactory.hpp"
 #include "metering/experiment/Checkpoint.hpp"
 #include "metering/experiment/CoreShare.hpp"
+#include "metering/experiment/Parameters.hpp"
 #include "metering/experiment/RestCriterion.hpp"
 #include "metering/experiment/TimeStepProbe.hpp"
 #include "metering/io/DataPath.hpp"
@@ -25,6 +26,7 @@
 #include <cstring>
 #include <fstream>
 #include <numbers>
+#include <set>
 #include <type_traits>
 
 namespace seeddem::metering::seedbox {
@@ -48,14 +50,56 @@ void positiveFinite(double v, const char* what) {
   if (!(v > 0.0) || !std::isfinite(v)) throw InputError(std::string("seedbox: ") + what + " must be a finite number > 0");
 }
 
-/// The seed materials (one per shape) and the walls' materials, with the
-/// seed shear moduli scaled by `scale`.
+}  // namespace
+
+std::span<const experiment::Target> seedboxSettingTargets() {
+  using experiment::Target;
+  static constexpr Target kTargets[] = {Target::PairValue, Target::PairModel, Target::MaterialValue,
+                                        Target::SizeScale, Target::ThicknessScale};
+  return kTargets;
+}
+
+void addSeedboxSetting(SeedboxConfig& cfg, const std::string& text) {
+  experiment::Setting s = experiment::parseSetting(text, seedboxSettingTargets(), "seeddem seedbox");
+  for (const auto& t : cfg.parameters)
+    if (t.parameter.text == s.parameter.text)
+      throw InputError(s.origin + ": " + s.parameter.text + " is set twice (also by " + t.origin + ")");
+  using experiment::Target;
+  if (s.parameter.target == Target::SizeScale) cfg.seed_scale.size = s.number;
+  if (s.parameter.target == Target::ThicknessScale)
+    cfg.seed_scale.thickness[static_cast<size_t>(experiment::mixIndex(*dem::parseSeedShape(s.parameter.a)))] = s.number;
+  cfg.parameters.push_back(std::move(s));
+}
+
 dem::MaterialTable seedboxMaterials(const SeedboxConfig& cfg) {
   dem::MaterialTable mt = loadMaterials(paramsPath(cfg));
   for (const auto s : experiment::kMixShapes)
     if (!mt.find(std::string(dem::toString(s))))
       throw InputError(paramsPath(cfg).string() + ": the parameter file must define material '" +
                        std::string(dem::toString(s)) + "'");
+  std::vector<experiment::Setting> set;
+  for (const auto& s : cfg.parameters)
+    if (s.parameter.inParameterFile()) set.push_back(s);
+  if (!set.empty()) {
+    // What the drop uses: the seeds of a positive weight and the device parts' materials.
+    std::set<std::string> used;
+    for (size_t k = 0; k < experiment::kMixShapes.size(); ++k)
+      if (cfg.mix[k] > 0.0) used.insert(std::string(dem::toString(experiment::kMixShapes[k])));
+    for (const auto& p : loadDevice(devicePath(cfg)).parts) used.insert(p.material);
+    experiment::Model m = experiment::loadModel(paramsPath(cfg));
+    for (const auto& s : set) {
+      experiment::checkSettingUsed(m, s, used);
+      if (cfg.stiffness_scale != 1.0 && s.parameter.target == experiment::Target::MaterialValue &&
+          s.parameter.key == "shear_modulus")
+        for (const auto& x : experiment::addressedMaterials(m, s.parameter))
+          if (experiment::isSeedMaterial(x))
+            throw InputError(s.origin + ": --stiffness-scale " + fmt::format("{:g}", cfg.stiffness_scale) +
+                             " would multiply the shear modulus of " + x +
+                             " that this sets; give the modulus you want with --set alone");
+    }
+    experiment::applySettings(m, set);
+    mt = experiment::materialTable(m);
+  }
   if (cfg.stiffness_scale == 1.0) return mt;
   dem::MaterialTable scaled;
   for (int i = 0; i < mt.size(); ++i) {
@@ -69,8 +113,6 @@ dem::MaterialTable seedboxMaterials(const SeedboxConfig& cfg) {
       if (mt.hasPair(i, j)) scaled.setPair(i, j, mt.pair(i, j).params);
   return scaled;
 }
-
-}  // namespace
 
 void validateSeedboxConfig(const SeedboxConfig& cfg) {
   if (cfg.seeds < 1 || cfg.seeds > 1000000) throw InputError("seedbox: --seeds must be between 1 and 1e6");
@@ -115,6 +157,8 @@ nlohmann::json seedboxTestKey(const SeedboxConfig& c) {
   k["sample_interval"] = c.sample_interval;
   k["time_limit"] = c.time_limit;
   if (!c.seed_scale.isDefault()) k["seed_scale"] = c.seed_scale.toJson();  // only when set: earlier keys stay
+  // --set of the parameter file's values, likewise only when there are any.
+  if (const auto set = experiment::settingsJson(c.parameters, true); !set.empty()) k["parameters_set"] = set;
   k["features"] = {c.features.pixel, c.features.edge_margin, c.features.trim_k, c.features.min_scale,
                    c.features.trim_iterations, c.features.min_columns};
   // Input files by content: the parameter file, the device file and every mesh it names.
@@ -452,6 +496,7 @@ nlohmann::json seedboxRecord(const SeedboxConfig& cfg, const SeedboxResult& r) {
   j["insert_speed_m_s"] = cfg.insert_speed;
   j["plate_rpm"] = cfg.plate_rpm ? nlohmann::json(*cfg.plate_rpm) : nlohmann::json(0.0);
   j["stiffness_scale"] = cfg.stiffness_scale;
+  if (!cfg.parameters.empty()) j["parameters_set"] = experiment::settingsJson(cfg.parameters);  // every --set
   j["settled"] = r.settled;
   j["settle_time_s"] = r.settle_time;
   j["fill_end_s"] = r.fill_end;
@@ -487,7 +532,7 @@ nlohmann::json seedboxRecord(const SeedboxConfig& cfg, const SeedboxResult& r) {
     j["L2_mm"] = nullptr;
     j["features_error"] = f.error;
   }
-  const auto mt = loadMaterials(paramsPath(cfg));
+  const auto mt = seedboxMaterials(cfg);  // with the --set values (the stiffness scale leaves mu_r)
   nlohmann::json rf = nlohmann::json::array();
   for (const auto& [a, b, mu] : rollingFrictionTable(mt)) rf.push_back({{"pair", {a, b}}, {"mu_r", mu}});
   j["rolling_friction"] = rf;

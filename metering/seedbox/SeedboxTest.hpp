@@ -6,6 +6,7 @@
 // sizes L1 and L2 of the settled bed (SeedboxFeatures.hpp). A run is a pure
 // function of (settings, parameter file, device files, random seed); its
 // record's run_key says which, its test_key which runs are replicates.
+#include "metering/experiment/ParameterName.hpp"
 #include "metering/experiment/RunRecord.hpp"
 #include "metering/experiment/SeedMix.hpp"
 #include "metering/experiment/SeedScale.hpp"
@@ -15,6 +16,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -32,6 +34,12 @@ struct SeedboxConfig {
   double stiffness_scale = 1.0;   ///< multiply the seed shear moduli (tests; 1 = the file's)
   /// Sampled seed sizes scaled (experiment/SeedScale.hpp); in the keys only when set.
   experiment::SeedScale seed_scale;
+  /// Parameters set by name ("--set NAME=VALUE", experiment/ParameterName.hpp;
+  /// add them with addSeedboxSetting). Those of the parameter file (pairs,
+  /// materials) are applied to it through the registry, and are in the keys
+  /// (`parameters_set`) only when there are any; seeds.* have set
+  /// `seed_scale`, their key, and are kept here for the record.
+  std::vector<experiment::Setting> parameters;
   /// "At rest" [m/s]: the kinetic-energy speed sqrt(2 E_kin / M) (rotation
   /// included) below this after the last seed was generated; the repose
   /// test's criterion and value.
@@ -92,6 +100,25 @@ struct SeedboxResult {
 
 /// Checks the settings and the input files (InputError naming the option or the file and key).
 void validateSeedboxConfig(const SeedboxConfig& cfg);
+
+/// The registry parameters `seeddem seedbox --set` takes: the pairs' and
+/// materials' values and the seed scales (no procedure.lift_speed: that is
+/// the repose test's).
+std::span<const experiment::Target> seedboxSettingTargets();
+
+/// Adds "NAME=VALUE" (a --set) to cfg.parameters: parsed and range-checked
+/// (InputError naming --set and what it takes); seeds.size_scale and
+/// seeds.thickness_scale(S) also set cfg.seed_scale. The parameter file's
+/// settings are checked against the files by seedboxMaterials.
+void addSeedboxSetting(SeedboxConfig& cfg, const std::string& text);
+
+/// The material table of a drop: the parameter file with the parameter
+/// file's `parameters` applied through the registry (each must address a
+/// pair or material the drop uses: seeds of a positive mix weight, the
+/// device parts' materials; two that set one entry are refused), then the
+/// seed shear moduli multiplied by the stiffness scale. InputError for a bad
+/// file, a missing seed material or a bad setting.
+dem::MaterialTable seedboxMaterials(const SeedboxConfig& cfg);
 
 /// Runs one drop. Throws dem::InputError for bad settings or files, and
 /// metering::CheckpointError (metering/repose/ReposeTest.hpp, an InputError) for a
