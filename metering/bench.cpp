@@ -1,16 +1,20 @@
 // seeddem_bench: throughput of the solver on settled piles (not a test).
 //   seeddem_bench [--quick] [--csv FILE] [--only CASE] [--steps N] [--threads LIST]
-//                 [--state-cache DIR]
+//                 [--state-cache DIR] [--export-liggghts FILE]
 // Cases (issue #2): (a) 10 000 monodisperse spheres of 5 mm diameter settling
 // in a box, (b) 1 000 horse-tooth clumps (sizes sampled) settling, both at the
 // paper's seed stiffness (G = 1.37e8 Pa, rho = 1197 kg/m^3, nu = 0.4) against
 // plexiglass walls. Each case is filled on a lattice, settled, and then timed
 // for 1 and 2 threads on the same settled state.
+// --export-liggghts FILE writes each selected case's settled spheres (before
+// the timed steps) as a LAMMPS/LIGGGHTS data file for `atom_style granular`
+// (docs/benchmarks/liggghts/, issue 22).
 #include "geometry/MeshGenerators.hpp"
 #include "metering/scenario/Scenario.hpp"
 
 #include <filesystem>
 
+#include <algorithm>
 #include <chrono>
 #include <ctime>
 #include <cmath>
@@ -102,11 +106,65 @@ Timing timeSteps(dem::Simulation& sim, long steps) {
           static_cast<double>(contacts) / wall, static_cast<double>(contacts) / static_cast<double>(steps), cpu};
 }
 
+/// Writes the spheres of `sim` as a LAMMPS data file that LIGGGHTS reads
+/// with `atom_style granular` (SI units): atom type 1 for every sphere (type 2
+/// is left for the walls' material), "Atoms" rows `id type diameter density x
+/// y z`, and "Velocities" rows `id vx vy vz wx wy wz`. The box is the spheres'
+/// bounding box grown by `margin` [m] on each side, the floor at z = 0 kept
+/// inside. Only single-sphere bodies (a clump has no granular-atom form);
+/// contact history is not exported (LIGGGHTS starts its springs from zero).
+/// Returns false (and says why on stderr) if the case has clumps.
+bool exportLiggghts(const dem::Simulation& sim, const std::string& case_name, const std::string& file,
+                    double margin) {
+  const dem::BodyArrays& b = sim.bodies();
+  const dem::SphereArrays& sp = sim.spheres();
+  for (size_t i = 0; i < b.size(); ++i)
+    if (b.sphere_count[i] != 1) {
+      std::fprintf(stderr, "--export-liggghts: %s has clumps (body %zu has %d spheres); not exported\n",
+                   case_name.c_str(), i, b.sphere_count[i]);
+      return false;
+    }
+  dem::Vec3 lo = dem::Vec3::Constant(1e300), hi = dem::Vec3::Constant(-1e300);
+  for (size_t k = 0; k < sp.size(); ++k) {
+    lo = lo.cwiseMin(sp.x[k] - dem::Vec3::Constant(sp.radius[k]));
+    hi = hi.cwiseMax(sp.x[k] + dem::Vec3::Constant(sp.radius[k]));
+  }
+  lo -= dem::Vec3::Constant(margin);
+  hi += dem::Vec3::Constant(margin);
+  lo.z() = std::min(lo.z(), -margin);
+  std::ofstream o(file);
+  if (!o) {
+    std::fprintf(stderr, "--export-liggghts: cannot write %s\n", file.c_str());
+    return false;
+  }
+  o.precision(17);
+  o << "LIGGGHTS data file: seeddem_bench case " << case_name << ", t = " << sim.time() << " s, step "
+    << sim.stepCount() << ", dt " << sim.timeStep() << " s, KE " << sim.kineticEnergy() << " J (SI units)\n\n"
+    << sp.size() << " atoms\n2 atom types\n\n"
+    << lo.x() << " " << hi.x() << " xlo xhi\n"
+    << lo.y() << " " << hi.y() << " ylo yhi\n"
+    << lo.z() << " " << hi.z() << " zlo zhi\n\nAtoms\n\n";
+  for (size_t k = 0; k < sp.size(); ++k) {
+    const auto bi = static_cast<size_t>(sp.body[k]);
+    const double r = sp.radius[k];
+    const double density = b.mass[bi] / (4.0 / 3.0 * M_PI * r * r * r);
+    o << k + 1 << " 1 " << 2.0 * r << " " << density << " " << sp.x[k].x() << " " << sp.x[k].y() << " "
+      << sp.x[k].z() << "\n";
+  }
+  o << "\nVelocities\n\n";
+  for (size_t k = 0; k < sp.size(); ++k) {
+    const auto bi = static_cast<size_t>(sp.body[k]);
+    o << k + 1 << " " << b.v[bi].x() << " " << b.v[bi].y() << " " << b.v[bi].z() << " " << b.omega[bi].x() << " "
+      << b.omega[bi].y() << " " << b.omega[bi].z() << "\n";
+  }
+  return static_cast<bool>(o);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   bool quick = false;
-  std::string csv, only, cache_dir;
+  std::string csv, only, cache_dir, export_liggghts;
   long steps = 0;  // 0: 2 000 (200 with --quick)
   std::vector<int> thread_counts{1, 2};
   for (int i = 1; i < argc; ++i) {
@@ -115,6 +173,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--only") && i + 1 < argc) only = argv[++i];
     else if (!std::strcmp(argv[i], "--state-cache") && i + 1 < argc) cache_dir = argv[++i];
     else if (!std::strcmp(argv[i], "--steps") && i + 1 < argc) steps = std::atol(argv[++i]);
+    else if (!std::strcmp(argv[i], "--export-liggghts") && i + 1 < argc) export_liggghts = argv[++i];
     else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) {
       thread_counts.clear();
       std::stringstream list(argv[++i]);
@@ -122,9 +181,11 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: seeddem_bench [--quick] [--csv FILE] [--only CASE] [--steps N] [--threads 1,2]\n"
-                   "                     [--state-cache DIR]\n"
+                   "                     [--state-cache DIR] [--export-liggghts FILE]\n"
                    "  --state-cache DIR  keep each settled state in DIR/CASE.state and start from it next\n"
-                   "                     time (a restart file of this build; settled anew if it does not load)\n");
+                   "                     time (a restart file of this build; settled anew if it does not load)\n"
+                   "  --export-liggghts FILE  write the settled spheres of the case (single-sphere bodies\n"
+                   "                     only; use with --only) as a LIGGGHTS data file, atom_style granular\n");
       return 2;
     }
   }
@@ -218,6 +279,11 @@ box_max = [0.06, 0.06, 0.37]
     std::printf("%s: %zu bodies, %zu spheres, dt %.3g s; settled %.3g s (%ld steps) %s %.1f s wall, KE %.3e J\n",
                 c.name, sim.bodies().size(), sim.spheres().size(), sim.timeStep(), c.settle, settle_steps,
                 loaded ? "(from the state cache) in" : "in", settle_wall, sim.kineticEnergy());
+    if (!export_liggghts.empty()) {
+      if (!exportLiggghts(sim, c.name, export_liggghts, 0.001)) return 1;
+      std::printf("  exported %zu spheres to %s (LIGGGHTS data file, atom_style granular)\n", sim.spheres().size(),
+                  export_liggghts.c_str());
+    }
     for (int threads : thread_counts) {
       sim.setThreads(threads);
       const long rebuilds0 = sim.neighborRebuilds();
