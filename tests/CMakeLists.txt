@@ -16,6 +16,21 @@ include(GoogleTest)
 set(SEEDDEM_FAST_TEST_TIMEOUT 300 CACHE STRING "CTest TIMEOUT [s] of each fast-tier test")
 set(SEEDDEM_SLOW_TEST_TIMEOUT 1800 CACHE STRING "CTest TIMEOUT [s] of each slow-tier test")
 
+# Environment of every test. OMP_WAIT_POLICY=PASSIVE: ctest -j runs several
+# test processes at once, and spinning threads of oversubscribed processes
+# slow each other down badly.
+set(SEEDDEM_TEST_ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+
+# gtest_discover_tests flattens list-valued PROPERTIES: a value "fast;dem"
+# becomes two arguments and shifts every name/value pair after it (so LABELS
+# was "fast" alone, and TIMEOUT and ENVIRONMENT were lost). Each element of a
+# list property is passed as its own pair instead; CTest appends repeated
+# LABELS and ENVIRONMENT values. tests/ctest/ checks the result.
+set(_seeddem_test_env_pairs "")
+foreach(_e IN LISTS SEEDDEM_TEST_ENVIRONMENT)
+  list(APPEND _seeddem_test_env_pairs ENVIRONMENT "${_e}")
+endforeach()
+
 set(_seeddem_test_lib_dem seeddem::dem)
 set(_seeddem_test_lib_geometry seeddem::geometry)
 set(_seeddem_test_lib_metering seeddem::metering)
@@ -31,16 +46,17 @@ foreach(lib dem geometry metering)
     if(lib STREQUAL "metering")
       target_compile_definitions(seeddem_${lib}_tests PRIVATE SEEDDEM_SEEDDEM_EXE="$<TARGET_FILE:seeddem>")
     endif()
-    # Passive OpenMP waiting: ctest -j runs several test processes at once, and
-    # spinning threads of oversubscribed processes slow each other down badly.
     gtest_discover_tests(seeddem_${lib}_tests DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
       TEST_FILTER "-*Slow.*"
-      PROPERTIES LABELS "fast;${lib}" TIMEOUT ${SEEDDEM_FAST_TEST_TIMEOUT} ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+      PROPERTIES LABELS fast LABELS ${lib} TIMEOUT ${SEEDDEM_FAST_TEST_TIMEOUT} ${_seeddem_test_env_pairs})
     gtest_discover_tests(seeddem_${lib}_tests DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
       TEST_FILTER "*Slow.*"
-      PROPERTIES LABELS "slow;${lib}" TIMEOUT ${SEEDDEM_SLOW_TEST_TIMEOUT} ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+      PROPERTIES LABELS slow LABELS ${lib} TIMEOUT ${SEEDDEM_SLOW_TEST_TIMEOUT} ${_seeddem_test_env_pairs})
   endif()
 endforeach()
+
+# Every test has a tier label, a TIMEOUT and the environment above (issue 23).
+add_subdirectory(ctest)
 
 # cmake --install into a temporary prefix, the installed seeddem, find_package(seeddem) (issue 24).
 add_subdirectory(install)
