@@ -135,8 +135,8 @@ inline bool rollingReadsInertia(const PairParameters& p) {
 
 /// Rolling slot. Returns torques on i and j. Reads lever_i/lever_j and I_roll
 /// only where rollingReadsLevers / rollingReadsInertia say so.
-inline void rollingTorque(const PairConstants& pc, const ContactInput& c, double fn, double Sn,
-                          Vec3& roll, Vec3& ti, Vec3& tj) {
+[[gnu::always_inline]] inline void rollingTorque(const PairConstants& pc, const ContactInput& c, double fn,
+                                                double Sn, Vec3& roll, Vec3& ti, Vec3& tj) {
   const double mu_r = pc.params.rolling_friction;
   ti.setZero();
   tj.setZero();
@@ -203,6 +203,58 @@ inline ContactResult evaluate(const PairConstants& pc, const ContactInput& c, Co
     r.normal_force = (r.fn - r.fn_cohesion) * c.n;
   }
   r.tangential_force = tangentialForce(pc, c, vt, r.fn, h.shear);
+  rollingTorque(pc, c, r.fn, Sn, h.roll, r.roll_torque_i, r.roll_torque_j);
+  return r;
+}
+
+/// The same law as evaluate(), arranged for speed: one square root for the
+/// contact radius a = sqrt(R* d) instead of three (Sn = 2 E* a, Fn,el =
+/// 2/3 Sn d, St = 8 G* a), one for both damping coefficients (gamma_t =
+/// gamma_n sqrt(St/Sn), the ratio a pair constant), squared norms for the
+/// Coulomb tests, and one root for the spring's rotation into the tangent
+/// plane. Equal to evaluate() up to round-off (tests/dem/test_contact_kernels.cpp
+/// checks 1e-12 over random contacts of every slot). Not yet called by the
+/// simulation: it moves trajectories by round-off, and the slow statistical
+/// tests hold for one realization only (docs/diagnosis.md, "Robustness over
+/// realizations"); switching is one line in Simulation::computeForces and
+/// wallBlockContacts, measured 1.05-1.39x on bench (a) (docs/benchmarks.md).
+[[gnu::always_inline]] inline ContactResult evaluateFast(const PairConstants& pc, const ContactInput& c,
+                                                        ContactHistory& h) {
+  ContactResult r;
+  const Vec3& n = c.n;
+  const double vn = c.v_rel.dot(n);
+  const Vec3 vt = c.v_rel - vn * n;
+  const double a = std::sqrt(c.R_star * c.overlap);  // Hertz contact radius [m]
+  const double Sn = 2.0 * pc.E_star * a;
+  const double gamma_n = pc.damping_n * std::sqrt(Sn * c.m_star);  // [kg/s]
+  const double f = (2.0 / 3.0) * Sn * c.overlap - gamma_n * vn;
+  r.fn = f > 0.0 ? f : 0.0;
+  r.normal_force = r.fn * n;
+  if (const double k = pc.params.cohesion_energy_density; k != 0.0) {
+    r.fn_cohesion = linearCohesionForce(k, c.R_star, c.overlap);
+    r.normal_force = (r.fn - r.fn_cohesion) * n;
+  }
+  // Tangential spring: rotated into the tangent plane with its length kept,
+  // incremented, Coulomb-limited (tangentialForce, same steps).
+  Vec3& s = h.shear;
+  if (const double m0 = s.squaredNorm(); m0 > 0.0) {
+    s -= s.dot(n) * n;
+    if (const double m1 = s.squaredNorm(); m1 > 0.0) s *= std::sqrt(m0 / m1);
+  }
+  s += vt * c.dt;
+  const double St = 8.0 * pc.G_star * a;
+  const Vec3 f_spring = -St * s;
+  const double f_max = pc.params.static_friction * r.fn;
+  const double fs2 = f_spring.squaredNorm();
+  if (fs2 > f_max * f_max) {  // sliding: spring scaled back to the limit, no damping
+    const double q = f_max / std::sqrt(fs2);
+    s *= q;
+    r.tangential_force = f_spring * q;
+  } else {
+    Vec3 ft = f_spring - (pc.tangential_over_normal * gamma_n) * vt;
+    if (const double fm2 = ft.squaredNorm(); fm2 > f_max * f_max) ft *= f_max / std::sqrt(fm2);
+    r.tangential_force = ft;
+  }
   rollingTorque(pc, c, r.fn, Sn, h.roll, r.roll_torque_i, r.roll_torque_j);
   return r;
 }

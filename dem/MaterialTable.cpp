@@ -95,6 +95,8 @@ void MaterialTable::recompute(int a, int b) {
   pc.G_star = 1.0 / ((2.0 - ni) / Gi + (2.0 - nj) / Gj);
   const double le = std::log(pc.params.restitution);
   pc.beta = le / std::sqrt(le * le + std::numbers::pi * std::numbers::pi);
+  pc.damping_n = -2.0 * std::sqrt(5.0 / 6.0) * pc.beta;
+  pc.tangential_over_normal = std::sqrt(4.0 * pc.G_star / pc.E_star);
   pairs_[static_cast<size_t>(b * size() + a)] = pc;
 }
 

@@ -38,6 +38,12 @@ struct PairConstants {
   double E_star = 0.0;  ///< 1/E* = (1-nu_i^2)/E_i + (1-nu_j^2)/E_j [Pa]
   double G_star = 0.0;  ///< 1/G* = (2-nu_i)/G_i + (2-nu_j)/G_j [Pa]
   double beta = 0.0;    ///< ln e / sqrt(ln^2 e + pi^2) [-] (<= 0)
+  /// -2 sqrt(5/6) beta (>= 0): the normal damping coefficient is
+  /// damping_n sqrt(Sn m*) [-] (kernels::evaluateFast).
+  double damping_n = 0.0;
+  /// sqrt(St / Sn) = sqrt(4 G* / E*) [-]: the tangential damping coefficient
+  /// is this times the normal one (both stiffnesses grow with the same contact radius).
+  double tangential_over_normal = 0.0;
   PairParameters params;
   bool defined = false;
 };

@@ -6,7 +6,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 #include <numbers>
 
 using namespace seeddem::dem;
@@ -243,4 +245,72 @@ TEST(TimeStep, RayleighAndHertzClosedForms) {
   const double I = std::tgamma(0.4) * std::tgamma(0.5) / std::tgamma(0.9) / 2.5;
   (void)k;
   EXPECT_NEAR(hertzContactTime(m, R, E, v), 2.0 * I * dmax / v, 2e-3 * hertzContactTime(m, R, E, v));
+}
+
+// The fast kernel (the one the simulation calls) against the reference
+// composition of slots: random contacts over every regime (approach and
+// separation, sticking and sliding, a spring history out of the tangent
+// plane, cohesion on and off, each rolling model, walls), every output and
+// the updated history within 1e-12 of the result's scale.
+TEST(Kernels, FastKernelEqualsTheReferenceComposition) {
+  MaterialTable t = seedAndPlexiglass();
+  std::mt19937_64 g(20261220);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  auto unit = [&] {
+    Vec3 v(u(g), u(g), u(g));
+    return Vec3(v / v.norm());
+  };
+  const RollingModel models[] = {RollingModel::None, RollingModel::Standard, RollingModel::Rvd, RollingModel::Epsd};
+  int sliding = 0, sticking = 0, clamped = 0;
+  for (int k = 0; k < 4000; ++k) {
+    PairParameters p;
+    p.restitution = 0.2 + 0.75 * (0.5 + 0.5 * u(g));
+    p.static_friction = k % 7 == 0 ? 0.0 : 0.6 * (0.5 + 0.5 * u(g));
+    p.rolling_friction = k % 5 == 0 ? 0.0 : 0.05 * (0.5 + 0.5 * u(g));
+    p.rolling_model = models[k % 4];
+    p.rolling_damping = 0.3;
+    p.cohesion_energy_density = k % 3 == 0 ? 2e4 * (0.5 + 0.5 * u(g)) : 0.0;
+    t.setPair("seed", "plexiglass", p);
+    const PairConstants& pc = t.pair(0, 1);
+    kernels::ContactInput c{};
+    c.n = unit();
+    c.overlap = std::pow(10.0, -7.0 + 3.0 * (0.5 + 0.5 * u(g)));  // 1e-7 .. 1e-4 m
+    c.R_star = 1e-3 + 4e-3 * (0.5 + 0.5 * u(g));
+    c.m_star = 1e-5 + 1e-3 * (0.5 + 0.5 * u(g));
+    c.v_rel = Vec3(u(g), u(g), u(g)) * std::pow(10.0, -3.0 + 3.0 * (0.5 + 0.5 * u(g)));
+    c.lever_i = 2e-3 * (1.0 + u(g) * 0.5);
+    c.lever_j = 2e-3 * (1.0 + u(g) * 0.5);
+    c.omega_i = Vec3(u(g), u(g), u(g)) * 50.0;
+    c.omega_j = Vec3(u(g), u(g), u(g)) * 50.0;
+    c.R_roll = c.R_star;
+    c.I_roll = 1e-9;
+    c.j_is_wall = k % 2 == 0;
+    c.dt = 1e-6 * (1.0 + 4.0 * (0.5 + 0.5 * u(g)));
+    kernels::ContactHistory h0;
+    if (k % 4 != 0) {  // an old spring, partly out of the new tangent plane
+      h0.shear = Vec3(u(g), u(g), u(g)) * c.overlap * 0.5;
+      h0.roll = Vec3(u(g), u(g), u(g)) * 1e-6;
+    }
+    kernels::ContactHistory ha = h0, hb = h0;
+    const auto ra = kernels::evaluate(pc, c, ha);
+    const auto rb = kernels::evaluateFast(pc, c, hb);
+    const double F = std::max({ra.fn, ra.fn_cohesion, ra.tangential_force.norm(), 1e-300});
+    EXPECT_NEAR(rb.fn, ra.fn, 1e-12 * F) << k;
+    EXPECT_NEAR(rb.fn_cohesion, ra.fn_cohesion, 1e-12 * F) << k;
+    EXPECT_LE((rb.normal_force - ra.normal_force).norm(), 1e-12 * F) << k;
+    EXPECT_LE((rb.tangential_force - ra.tangential_force).norm(), 1e-12 * F) << k;
+    const double T = std::max({ra.roll_torque_i.norm(), ra.roll_torque_j.norm(), 1e-300});
+    EXPECT_LE((rb.roll_torque_i - ra.roll_torque_i).norm(), 1e-12 * T) << k;
+    EXPECT_LE((rb.roll_torque_j - ra.roll_torque_j).norm(), 1e-12 * T) << k;
+    const double S = std::max(ha.shear.norm(), 1e-300);
+    EXPECT_LE((hb.shear - ha.shear).norm(), 1e-12 * S) << k;
+    EXPECT_LE((hb.roll - ha.roll).norm(), 1e-12 * std::max(ha.roll.norm(), 1e-300)) << k;
+    if (ra.fn == 0.0) ++clamped;
+    else if (ra.tangential_force.norm() >= p.static_friction * ra.fn * (1 - 1e-9)) ++sliding;
+    else ++sticking;
+  }
+  // Every regime was visited.
+  EXPECT_GT(sliding, 100);
+  EXPECT_GT(sticking, 100);
+  EXPECT_GT(clamped, 10);
 }
