@@ -10,6 +10,7 @@
 #include "metering/Version.hpp"
 
 #include <nlohmann/json.hpp>
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -1125,27 +1126,37 @@ void writeCalibratedParams(const std::filesystem::path& in, const std::filesyste
   // before; only then does it replace `out`.
   const dem::MaterialTable after = loadMaterials(tmp);
   bool same = after.size() == before.size();
+  std::string why = same ? "" : "another number of materials";
   for (int i = 0; same && i < before.size(); ++i)
     for (int j = i; same && j < before.size(); ++j) {
       const auto& ni = before.material(i).name;
       const auto& nj = before.material(j).name;
       if (!after.find(ni) || !after.find(nj)) {
         same = false;
+        why = "material " + (after.find(ni) ? nj : ni) + " missing";
         break;
       }
       const int ai = after.index(ni), aj = after.index(nj);
-      if (before.hasPair(i, j) != after.hasPair(ai, aj)) same = false;
-      else if (before.hasPair(i, j)) {
+      if (before.hasPair(i, j) != after.hasPair(ai, aj)) {
+        same = false;
+        why = "pair " + ni + "-" + nj + " defined in one file only";
+      } else if (before.hasPair(i, j)) {
         const bool target = (ni == a && nj == b) || (ni == b && nj == a);
         const double want = target ? std::stod(value) : before.pair(i, j).params.rolling_friction;
         same = std::abs(after.pair(ai, aj).params.rolling_friction - want) <= 1e-15 &&
                after.pair(ai, aj).params.static_friction == before.pair(i, j).params.static_friction &&
                after.pair(ai, aj).params.restitution == before.pair(i, j).params.restitution;
+        if (!same)
+          why = fmt::format("pair {}-{}: rolling friction {} (wanted {}), static friction {} / {}, restitution {} / {}",
+                            ni, nj, after.pair(ai, aj).params.rolling_friction, want,
+                            after.pair(ai, aj).params.static_friction, before.pair(i, j).params.static_friction,
+                            after.pair(ai, aj).params.restitution, before.pair(i, j).params.restitution);
       }
     }
   if (!same) {
     std::filesystem::remove(tmp);
-    throw InputError(out.string() + ": the edited parameter file does not read back as intended (not written)");
+    throw InputError(out.string() + ": the edited parameter file does not read back as intended (" + why +
+                     "; not written)");
   }
   std::filesystem::rename(tmp, out);
 }
