@@ -42,8 +42,8 @@ Subcommand addDiagnoseCommand(CLI::App& parent) {
     std::vector<std::string> candidates;
     int replicates = 3, jobs = 0;
     std::uint64_t seed = 1;
-    bool list = false, quiet = false, no_combinations = false;
-    double alpha = 0.05;
+    bool list = false, quiet = false, no_combinations = false, regressed_slope = false;
+    double alpha = 0.05, level = 0.95;
   };
   auto o = std::make_shared<Options>();
   Subcommand c;
@@ -57,6 +57,9 @@ Subcommand addDiagnoseCommand(CLI::App& parent) {
   c.app->add_option("--seed", o->seed, "first random seed of the runs")->capture_default_str();
   c.app->add_option("--alpha", o->alpha, "family-wise level of 'missed' (Bonferroni over the observables)")
       ->capture_default_str();
+  c.app->add_option("--level", o->level, "two-sided confidence of the candidates' intervals")->capture_default_str();
+  c.app->add_flag("--regressed-slope", o->regressed_slope,
+                  "verification slopes regressed over all nearby run points (one intercept per seed), not one secant");
   c.app->add_flag("--no-combinations", o->no_combinations, "do not try two-parameter combinations");
   c.app->add_option("--runs-dir", o->runs_dir,
                     "run records, reused and resumed (killed and restarted: no run is repeated)");
@@ -80,6 +83,8 @@ Subcommand addDiagnoseCommand(CLI::App& parent) {
     opt.replicates = o->replicates;
     opt.first_seed = o->seed;
     opt.alpha = o->alpha;
+    opt.level = o->level;
+    opt.regressed_slope = o->regressed_slope;
     opt.combinations = !o->no_combinations;
     opt.runs.runs_dir = o->runs_dir;
     opt.runs.jobs = o->jobs;

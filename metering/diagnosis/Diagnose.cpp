@@ -321,13 +321,33 @@ void fillSensitivity(LocalModel& lm, Eigen::Index q, const Point& a, double pa, 
   }
 }
 
+/// Sensitivity column q of lm from the points `pts` (value, run point), all
+/// run with the same seeds (pairedSlope, per observable). With two points
+/// this is the paired secant of fillSensitivity.
+void fillSensitivityRegression(LocalModel& lm, Eigen::Index q, const std::vector<std::pair<double, const Point*>>& pts) {
+  const auto J = static_cast<Eigen::Index>(pts.front().second->y.size());
+  if (lm.G.rows() != J) {
+    lm.G = Eigen::MatrixXd::Zero(J, lm.anchor.size());
+    lm.Gse = Eigen::MatrixXd::Zero(J, lm.anchor.size());
+  }
+  std::vector<double> x;
+  for (const auto& pt : pts) x.push_back(pt.first);
+  for (Eigen::Index j = 0; j < J; ++j) {
+    std::vector<std::vector<double>> y;
+    for (const auto& pt : pts) y.push_back(pt.second->y[static_cast<size_t>(j)]);
+    const PairedSlope ps = pairedSlope(x, y);
+    lm.G(j, q) = ps.dof >= 1 ? ps.slope : 0.0;
+    lm.Gse(j, q) = ps.dof >= 1 ? ps.se : 0.0;
+  }
+}
+
 struct Interval {
   double low = kNaN, high = kNaN;
   bool low_bounded = true, high_bounded = true;
 };
 
 /// {p in [lo, hi] : chi2(p) <= chi2_min + q} around the estimate (one parameter).
-Interval profileInterval(const LocalModel& lm, double est, double lo, double hi) {
+Interval profileInterval(const LocalModel& lm, double est, double lo, double hi, double level) {
   const int N = 4001;
   std::vector<double> c(N);
   double cmin = lm.chi2(Eigen::VectorXd::Constant(1, est));
@@ -335,7 +355,7 @@ Interval profileInterval(const LocalModel& lm, double est, double lo, double hi)
     c[static_cast<size_t>(i)] = lm.chi2(Eigen::VectorXd::Constant(1, lo + (hi - lo) * i / (N - 1)));
     cmin = std::min(cmin, c[static_cast<size_t>(i)]);
   }
-  const double t = tQuantile(0.975, lm.minDof());
+  const double t = tQuantile(0.5 * (1.0 + level), lm.minDof());
   const double Ji = static_cast<double>(lm.informative());  // rows that constrain p
   const double birge = Ji > 1 ? std::max(1.0, cmin / (Ji - 1)) : 1.0;
   const double thr = cmin + t * t * birge;
@@ -373,6 +393,41 @@ std::string pointLabel(const std::vector<std::string>& names, const Eigen::Vecto
 }
 
 }  // namespace
+
+// ---------------------------------------------------------------- paired slope
+
+PairedSlope pairedSlope(const std::vector<double>& x, const std::vector<std::vector<double>>& y) {
+  PairedSlope out;
+  if (x.size() != y.size() || x.empty()) return out;
+  const size_t R = y.front().size();
+  double sxx = 0, sxy = 0, syy = 0;
+  int values = 0, seeds = 0;
+  for (size_t r = 0; r < R; ++r) {
+    double sx = 0, sy = 0;
+    int n = 0;
+    for (size_t k = 0; k < x.size(); ++k)
+      if (r < y[k].size() && std::isfinite(y[k][r])) sx += x[k], sy += y[k][r], ++n;
+    if (n < 2) continue;  // a seed seen once says nothing about the slope
+    const double mx = sx / n, my = sy / n;
+    for (size_t k = 0; k < x.size(); ++k)
+      if (r < y[k].size() && std::isfinite(y[k][r])) {
+        sxx += (x[k] - mx) * (x[k] - mx);
+        sxy += (x[k] - mx) * (y[k][r] - my);
+        syy += (y[k][r] - my) * (y[k][r] - my);
+      }
+    values += n;
+    ++seeds;
+  }
+  out.dof = values - seeds - 1;
+  if (seeds < 2 || out.dof < 1 || !(sxx > 0)) {
+    out.dof = 0;
+    return out;
+  }
+  out.slope = sxy / sxx;
+  const double ss = std::max(0.0, syy - out.slope * sxy);  // residual sum of squares
+  out.se = std::sqrt(ss / out.dof / sxx);
+  return out;
+}
 
 // ---------------------------------------------------------------- catalogue
 
@@ -478,6 +533,10 @@ void applyEffect(Model& m, const std::string& name, const std::string& val) {
 
 Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
   if (opt.replicates < 2) throw InputError("diagnose: --replicates must be >= 2 (the scatter of the runs is needed)");
+  if (!(opt.alpha > 0.0 && opt.alpha < 1.0))
+    throw InputError(fmt::format("diagnose: --alpha {} is not a level in (0, 1)", opt.alpha));
+  if (!(opt.level > 0.0 && opt.level < 1.0))
+    throw InputError(fmt::format("diagnose: --level {} is not a confidence in (0, 1) (e.g. 0.95)", opt.level));
   const auto t0 = std::chrono::steady_clock::now();
   Diagnosis d;
   Model base = loadModel(data.params);
@@ -642,7 +701,7 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
     if (i >= verify || !(s.chi2_lin < d.before.chi2)) {
       f.score = s.chi2_lin + std::log(J);  // linear prediction only
       f.note = i >= verify ? "screened only (not among the best three)" : "no gain predicted";
-      const Interval iv = profileInterval(s.lm, s.est, s.c->lo, s.c->hi);
+      const Interval iv = profileInterval(s.lm, s.est, s.c->lo, s.c->hi, opt.level);
       f.low = {iv.low};
       f.high = {iv.high};
       f.low_bounded = {iv.low_bounded};
@@ -699,7 +758,20 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
       lm = LocalModel{};
       lm.anchor = Eigen::VectorXd::Constant(1, at);
       fillResiduals(lm, ev, cur);
-      fillSensitivity(lm, 0, *far->second, far->first, cur, at);
+      // The slope: the paired secant to `far`, or (regressed_slope) a
+      // regression over the points run so far within two screening steps of
+      // this one (at least out to the secant's partner), so that one noisy
+      // secant does not leave the interval open over the whole range
+      // (docs/diagnosis.md, "Robustness over realizations").
+      if (!opt.regressed_slope) {
+        fillSensitivity(lm, 0, *far->second, far->first, cur, at);
+      } else {
+        const double window = std::max(2.0 * std::fabs(s.p1 - s.p0), std::fabs(far->first - at));
+        std::vector<std::pair<double, const Point*>> near{{at, &cur}};
+        for (const auto& q : pts)
+          if (q.first != at && std::fabs(q.first - at) <= window) near.push_back(q);
+        fillSensitivityRegression(lm, 0, near);
+      }
       if (lm.G.col(0).norm() == 0) {  // no resolved slope there: keep the screening slope
         lm.G = s.lm.G;
         lm.Gse = s.lm.Gse;
@@ -708,7 +780,7 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
       f.verified_at = {at};
       f.after = ev.misfit(cur);
       const double next = lm.solve(lo, hi)[0];
-      const Interval iv = profileInterval(lm, next, s.c->lo, s.c->hi);
+      const Interval iv = profileInterval(lm, next, s.c->lo, s.c->hi, opt.level);
       f.values = {next};
       f.low = {iv.low};
       f.high = {iv.high};
@@ -803,7 +875,7 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
         const Eigen::MatrixXd C = (lm.G.transpose() * w.asDiagonal() * lm.G).completeOrthogonalDecomposition().pseudoInverse();
         const double c2 = lm.chi2(next);
         const double birge = lm.informative() > 2 ? std::max(1.0, c2 / (lm.informative() - 2)) : 1.0;
-        const double t = tQuantile(0.975, lm.minDof());
+        const double t = tQuantile(0.5 * (1.0 + opt.level), lm.minDof());
         f.values = {next[0], next[1]};
         f.low.clear();
         f.high.clear();
@@ -1051,6 +1123,8 @@ nlohmann::json diagnosisJson(const MeasuredData& data, const DiagnoseOptions& op
   j["replicates"] = opt.replicates;
   j["first_seed"] = opt.first_seed;
   j["alpha"] = opt.alpha;
+  j["level"] = opt.level;
+  j["regressed_slope"] = opt.regressed_slope;
   j["misfit"] = misfitJson(d.before);
   j["chi2_before"] = num(d.before.chi2);
   j["candidates"] = nlohmann::json::array();

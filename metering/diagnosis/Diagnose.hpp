@@ -14,10 +14,12 @@
 //  - a continuous candidate is screened with one step h from the base value:
 //    sensitivities g_j from the paired differences; the weighted least-squares
 //    value is then run, the model re-linearised there (secant to the nearest
-//    earlier run point at least half a screening step away) and run again
+//    earlier run point at least half a screening step away; with
+//    regressed_slope, the slope regressed with one intercept per seed over
+//    the points run so far within two screening steps) and run again
 //    while the estimate moves (up to 4 runs; a point that gives no value is
 //    replaced by one halfway back); the interval is the set
-//    {p : chi2(p) <= chi2_min + q}, q = t(0.975, nu)^2 (inflated by the
+//    {p : chi2(p) <= chi2_min + q}, q = t((1 + level) / 2, nu)^2 (inflated by the
 //    Birge factor chi2_min / (J_informative - k) when above 1), with each
 //    g_j's own standard error in the variance (a Fieller-type set);
 //  - a discrete candidate (a rolling model, the angle's fit band) is run at
@@ -44,6 +46,18 @@
 #include <vector>
 
 namespace seeddem::metering::diagnosis {
+
+/// The slope of an observable on one parameter from runs at values x[k]
+/// that share their seeds (y[k][r]: run point k, seed r; NaN = no value):
+/// least squares with one intercept per seed (a seed's own level drops out,
+/// as in a paired difference), the slope's standard error from the residuals,
+/// dof = values - seeds - 1 (seeds seen at fewer than two points left out).
+/// dof = 0: not resolved (fewer than two seeds, or no spread in x).
+struct PairedSlope {
+  double slope = 0, se = 0;
+  int dof = 0;
+};
+PairedSlope pairedSlope(const std::vector<double>& x, const std::vector<std::vector<double>>& y);
 
 struct Candidate {
   std::string name;
@@ -116,6 +130,10 @@ struct DiagnoseOptions {
   int replicates = 3;
   std::uint64_t first_seed = 1;         ///< base and every candidate run use seeds first_seed .. + R - 1
   double alpha = 0.05;
+  double level = 0.95;                  ///< two-sided confidence of the reported intervals
+  /// Verification slopes regressed over all nearby points (pairedSlope)
+  /// instead of the paired secant to one (`--regressed-slope`).
+  bool regressed_slope = false;
   bool combinations = true;             ///< also try pairs of the best screened candidates
   double tie = 2.0;                     ///< score difference below which two candidates tie
   RunOptions runs;

@@ -15,6 +15,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <numeric>
@@ -797,9 +798,17 @@ TEST(Calibration, FitsPairRunRecordsOnlyForTheirMixAndFixedValues) {
 // Synthetic recovery at small scale (300 spherical seeds, reduced stiffness,
 // low fill, fast lift: a test of the calibration machinery, not of the
 // physics). "Measurements": three runs at mu_r = 0.22 with seeds the sweep
-// does not use. The known value must lie inside the reported interval and
-// the interval must be no wider than +-30 % of the calibrated value.
+// does not use; the sweep 3 values x 2 replicates. The known value must lie
+// inside the reported 95 % interval and the interval must be no wider than
+// +-40 % of the calibrated value. SEEDDEM_TEST_REALIZATION=k shifts every
+// seed; SEEDDEM_TEST_PROFILE=robust: 6 measurements, 3 replicates, the 99 %
+// interval, each side within 50 % (docs/diagnosis.md, "Robustness over
+// realizations").
 TEST(CalibrationSlow, RecoversAKnownRollingFrictionFromSyntheticMeasurements) {
+  const char* rz = std::getenv("SEEDDEM_TEST_REALIZATION");
+  const std::uint64_t k = rz && *rz ? std::stoull(rz) : 0;
+  const char* pf = std::getenv("SEEDDEM_TEST_PROFILE");
+  const bool robust = pf && std::string(pf) == "robust";
   metering::CalibrationConfig c;
   c.base.shape = "spherical";
   c.base.seeds = 300;
@@ -812,14 +821,15 @@ TEST(CalibrationSlow, RecoversAKnownRollingFrictionFromSyntheticMeasurements) {
   c.base.time_limit = 6.0;
   c.base.quiet = true;
   c.mu_r = {0.12, 0.22, 0.32};
-  c.replicates = 2;
-  c.first_seed = 1;
+  c.replicates = robust ? 3 : 2;
+  c.first_seed = 1 + 100 * k;
   c.jobs = 2;
   c.quiet = true;
+  c.interval.level = robust ? 0.99 : 0.95;
   const double truth = 0.22;
   // The synthetic measurement, made with the same machinery (one run per seed).
   std::vector<double> angles;
-  for (std::uint64_t s = 101; s <= 103; ++s) {
+  for (std::uint64_t s = 101 + 100 * k; s <= (robust ? 106 : 103) + 100 * k; ++s) {
     const auto r = metering::runRepose(metering::calibrationRunConfig(c, truth, s));
     ASSERT_TRUE(r.settled && r.angle_error.empty()) << "seed " << s << ": " << r.angle_error;
     angles.push_back(r.angle.angle_deg);
@@ -843,9 +853,11 @@ TEST(CalibrationSlow, RecoversAKnownRollingFrictionFromSyntheticMeasurements) {
   EXPECT_GE(inv.high, truth);
   // The default 95 % Fieller interval with the t quantile (fit 4 dof, the
   // measurement 2 dof) is asymmetric and wider than the K = 2 interval this
-  // test once used (+-21 %; -27 % / +36 % measured): each side within 40 %.
-  EXPECT_LE(inv.high - inv.mu_r, 0.40 * inv.mu_r);
-  EXPECT_LE(inv.mu_r - inv.low, 0.40 * inv.mu_r);
+  // test once used (+-21 %; -27 % / +36 % measured, +47 % for another
+  // realization): each side within 40 % (robust profile: 50 % at 99 %).
+  const double side = robust ? 0.50 : 0.40;
+  EXPECT_LE(inv.high - inv.mu_r, side * inv.mu_r);
+  EXPECT_LE(inv.mu_r - inv.low, side * inv.mu_r);
   EXPECT_TRUE(inv.coverage_from_t);
   EXPECT_GT(inv.coverage, 2.0);  // few dof: the t quantile exceeds the normal rule's 2
   const auto j = nlohmann::json::parse(metering::calibrationJson(c, res));

@@ -7,7 +7,17 @@
 //
 // The small scale (tests/data/diagnosis/small_piles.toml: 150 spheres at 1 %
 // stiffness, 2-5 s a run) tests the machinery, not the physics. Replicates
-// are fixed before running: 6 "lab" measurements, 4 runs per model point.
+// are fixed before running: 6 "lab" measurements, 4 runs per model point,
+// decisions at alpha = 0.05, 95 % intervals.
+//
+// Each slow test is one draw of a random experiment, and passes for the
+// draw the suite makes (a correct tool still misses a 95 % interval once in
+// twenty draws). Two variables measure that (docs/diagnosis.md, "Robustness
+// over realizations"): SEEDDEM_TEST_REALIZATION=k (default 0) shifts every
+// seed the tests use (the synthetic lab's, the runs', the hidden values'
+// draws); SEEDDEM_TEST_PROFILE=robust runs the candidate robust design: 8
+// lab values, 6 runs, alpha = 0.001, 99 % intervals, regressed verification
+// slopes, the outside-the-catalogue offset 30 mm, the tie's separation 2 se.
 #include "dem/Types.hpp"
 #include "metering/scenario/Scenario.hpp"
 #include "metering/diagnosis/Diagnose.hpp"
@@ -15,14 +25,18 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
+
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <random>
 #include <regex>
 #include <sstream>
@@ -56,8 +70,21 @@ void expectThrowContains(const std::function<void()>& f, const std::string& part
   }
 }
 
-constexpr int kLab = 6;        // synthetic measurements per observable
-constexpr int kRuns = 4;       // runs per model point
+/// The candidate robust design (SEEDDEM_TEST_PROFILE=robust), else the suite's.
+bool robust() {
+  const char* v = std::getenv("SEEDDEM_TEST_PROFILE");
+  return v && std::string(v) == "robust";
+}
+const int kLab = robust() ? 8 : 6;             // synthetic measurements per observable
+const int kRuns = robust() ? 6 : 4;            // runs per model point
+const double kAlpha = robust() ? 0.001 : 0.05;  // the diagnosis's family-wise level
+const double kLevel = robust() ? 0.99 : 0.95;   // the confidence of its intervals
+
+/// The realization (SEEDDEM_TEST_REALIZATION, default 0): every seed below is shifted by it.
+std::uint64_t realization() {
+  const char* v = std::getenv("SEEDDEM_TEST_REALIZATION");
+  return v && *v ? std::stoull(v) : 0;
+}
 
 /// Measured data synthesized from `templ` with `effects`, written to dir.
 MeasuredData synth(const std::filesystem::path& templ, const std::vector<std::pair<std::string, std::string>>& effects,
@@ -65,7 +92,7 @@ MeasuredData synth(const std::filesystem::path& templ, const std::vector<std::pa
   SynthesizeOptions so;
   so.effects = effects;
   so.replicates = lab;
-  so.seed = seed;
+  so.seed = seed + 10 * realization();
   so.runs.runs_dir = dir / "runs";
   so.runs.jobs = 1;
   so.runs.quiet = true;
@@ -77,6 +104,10 @@ DiagnoseOptions options(const std::filesystem::path& dir, std::vector<std::strin
   DiagnoseOptions o;
   o.candidates = std::move(candidates);
   o.replicates = kRuns;
+  o.first_seed = 1 + 100 * realization();
+  o.alpha = kAlpha;
+  o.level = kLevel;
+  o.regressed_slope = robust();
   o.runs.runs_dir = dir / "runs";
   o.runs.jobs = 1;
   o.runs.quiet = true;
@@ -85,7 +116,7 @@ DiagnoseOptions options(const std::filesystem::path& dir, std::vector<std::strin
 
 /// Uniform draw in [lo, hi] from a fixed test seed (the suite is reproducible).
 double draw(std::uint64_t seed, double lo, double hi) {
-  std::mt19937_64 g(seed);
+  std::mt19937_64 g(seed + 7919 * realization());
   return lo + (hi - lo) * std::uniform_real_distribution<double>(0.0, 1.0)(g);
 }
 
@@ -135,6 +166,59 @@ TEST(DiagnosisModel, ParametersAreAddressedByNameWithSeedAndWallGroups) {
   expectThrowContains([] { (void)parseParameter("friction"); }, "not a parameter name");
   expectThrowContains([&] { (void)addressedPairs(m, parseParameter("pair(steel,seed).restitution")); },
                       "no [[pairs]] entry");
+}
+
+// The slope a verified candidate's interval is built on (pairedSlope):
+// exact data, an independent least-squares fit with one column per seed,
+// and the paired secant it reduces to with two points.
+TEST(DiagnosisStats, PairedSlopeAgainstClosedFormsAndAnIndependentFit) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  // y = a_r + 2.5 x exactly: slope 2.5, no residual, dof = 12 values - 4 seeds - 1.
+  const std::vector<double> x{0.1, 0.2, 0.35};
+  const std::vector<double> a{1.0, 5.0, -2.0, 3.0};
+  std::vector<std::vector<double>> y(3, std::vector<double>(4));
+  for (size_t k = 0; k < 3; ++k)
+    for (size_t r = 0; r < 4; ++r) y[k][r] = a[r] + 2.5 * x[k];
+  auto e = pairedSlope(x, y);
+  EXPECT_NEAR(e.slope, 2.5, 1e-12);
+  EXPECT_NEAR(e.se, 0.0, 1e-6);
+  EXPECT_EQ(e.dof, 7);
+  // Noisy, with one value missing: against Eigen's least squares on [x | one column per seed].
+  std::mt19937_64 g(5);
+  std::normal_distribution<double> noise(0.0, 0.3);
+  for (auto& row : y)
+    for (double& v : row) v += noise(g);
+  y[1][2] = nan;
+  const auto n = pairedSlope(x, y);
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(11, 5);
+  Eigen::VectorXd b(11);
+  int row = 0;
+  for (size_t k = 0; k < 3; ++k)
+    for (size_t r = 0; r < 4; ++r) {
+      if (std::isnan(y[k][r])) continue;
+      A(row, 0) = x[k];
+      A(row, 1 + static_cast<int>(r)) = 1.0;
+      b(row++) = y[k][r];
+    }
+  const Eigen::VectorXd c = A.colPivHouseholderQr().solve(b);
+  const double rss = (A * c - b).squaredNorm();
+  const double var = rss / (11 - 5) * (A.transpose() * A).inverse()(0, 0);
+  EXPECT_NEAR(n.slope, c(0), 1e-10);
+  EXPECT_NEAR(n.se, std::sqrt(var), 1e-10);
+  EXPECT_EQ(n.dof, 6);
+  // Two points: the paired secant (mean and sd of the per-seed differences over h).
+  const std::vector<double> x2{0.2, 0.3};
+  const std::vector<std::vector<double>> y2{{1.0, 2.0, 4.0}, {1.5, 2.2, 5.0}};
+  const auto s2 = pairedSlope(x2, y2);
+  const double d[3] = {0.5, 0.2, 1.0}, md = (0.5 + 0.2 + 1.0) / 3;
+  double ss = 0;
+  for (double v : d) ss += (v - md) * (v - md);
+  EXPECT_NEAR(s2.slope, md / 0.1, 1e-12);
+  EXPECT_NEAR(s2.se, std::sqrt(ss / 2) / std::sqrt(3.0) / 0.1, 1e-12);
+  EXPECT_EQ(s2.dof, 2);
+  // Not resolved: one seed, or no spread in x.
+  EXPECT_EQ(pairedSlope({0.2, 0.3}, {{1.0}, {2.0}}).dof, 0);
+  EXPECT_EQ(pairedSlope({0.2, 0.2}, {{1.0, 2.0}, {2.0, 3.0}}).dof, 0);
 }
 
 TEST(DiagnosisModel, TheCatalogueHoldsTheCandidatesOfTheIssue) {
@@ -267,7 +351,7 @@ TEST(DiagnosisSlow, FindsAHiddenTwoParameterCombination) {
 TEST(DiagnosisSlow, FindsAHiddenAngleBand) {
   const auto dir = tempDir("band");
   const std::vector<std::string> bands{"10:50", "0:100"};
-  std::mt19937_64 g(21006);
+  std::mt19937_64 g(21006 + 7919 * realization());
   const std::string hidden = bands[std::uniform_int_distribution<size_t>(0, bands.size() - 1)(g)];
   const auto data = synth(kData / "small_piles.toml", {{"angle_band", hidden}}, dir);
   const auto d = diagnose(data, options(dir, {"angle_band", "seed_seed_friction"}));
@@ -300,14 +384,17 @@ TEST(DiagnosisSlow, NullControlIsConsistent) {
 // its outermost seeds, 20 mm beyond the silhouette's base. No candidate
 // widens the base that much without changing the height or the angle
 // (size_scale at its range's end, 1.25, gives about 15 mm and a higher
-// pile): "unexplained", and no name.
+// pile): "unexplained", and no name. (At 20 mm and alpha = 0.05, size_scale
+// at 1.25 left chi2 17.7 over the 3 observables, p ~ 1e-4 on 2 dof: too thin
+// a margin at alpha = 0.001, so the robust profile offsets 30 mm.)
 TEST(DiagnosisSlow, AnEffectOutsideTheCatalogueIsUnexplained) {
   const auto dir = tempDir("outside");
   auto data = synth(kData / "small_piles.toml", {}, dir);
   for (auto& o : data.experiments[0].measured)
     if (o.name == "pile_radius_mm") {
-      for (double& v : o.values) v += 20.0;
-      o.mean += 20.0;
+      const double offset = robust() ? 30.0 : 20.0;  // [mm]
+      for (double& v : o.values) v += offset;
+      o.mean += offset;
     }
   const auto d = diagnose(data, options(dir, {kRolling, "seed_seed_friction", "size_scale"}));
   std::printf("%s\n", diagnosisText(d).c_str());
@@ -337,7 +424,10 @@ TEST(DiagnosisSlow, TwoIndistinguishableCandidatesAreSeparatedByTheRecommendedOb
   ASSERT_TRUE(d.recommendation);
   const std::string add = d.recommendation->observable;
   EXPECT_TRUE(add == "angle_deg" || add == "pile_height_mm") << add;
-  EXPECT_GT(d.recommendation->separation, 3.0);
+  // Predicted to be resolved (one realization gave 4.5 standard errors,
+  // another 2.77; the robust profile asks for 2: the proof that it separates
+  // them is the second diagnosis).
+  EXPECT_GT(d.recommendation->separation, robust() ? 2.0 : 3.0);
   // The lab measures it too (the same synthetic lab, the same hidden effect).
   std::ifstream in(kData / "small_piles_radius.toml");
   std::stringstream text;
@@ -388,6 +478,13 @@ TEST(DiagnosisCli, ListsCandidatesAndRefusesBadInputWithStatusTwo) {
   std::tie(rc, text) = run("diagnose " + (d / "bad.toml").string() + " --candidates size_scale -q");
   EXPECT_EQ(rc, 2);
   EXPECT_NE(text.find("bad.toml:5: experiments[0].seeds"), std::string::npos) << text;
+  const std::string ok = (kData / "small_piles.toml").string();
+  std::tie(rc, text) = run("diagnose " + ok + " --candidates size_scale -q --level 95");
+  EXPECT_EQ(rc, 2);
+  EXPECT_NE(text.find("--level 95 is not a confidence in (0, 1)"), std::string::npos) << text;
+  std::tie(rc, text) = run("diagnose " + ok + " --candidates size_scale -q --alpha 0");
+  EXPECT_EQ(rc, 2);
+  EXPECT_NE(text.find("--alpha 0 is not a level in (0, 1)"), std::string::npos) << text;
   EXPECT_FALSE(std::filesystem::exists(d / "x.toml"));
   std::filesystem::remove_all(d);
 }
