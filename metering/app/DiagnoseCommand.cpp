@@ -42,7 +42,7 @@ Subcommand addDiagnoseCommand(CLI::App& parent) {
     std::vector<std::string> candidates;
     int replicates = 3, jobs = 0;
     std::uint64_t seed = 1;
-    bool list = false, quiet = false, no_combinations = false, regressed_slope = false;
+    bool list = false, quiet = false, no_combinations = false, regressed_slope = false, independent = false;
     double alpha = 0.05, level = 0.95;
   };
   auto o = std::make_shared<Options>();
@@ -59,7 +59,11 @@ Subcommand addDiagnoseCommand(CLI::App& parent) {
       ->capture_default_str();
   c.app->add_option("--level", o->level, "two-sided confidence of the candidates' intervals")->capture_default_str();
   c.app->add_flag("--regressed-slope", o->regressed_slope,
-                  "verification slopes regressed over all nearby run points (one intercept per seed), not one secant");
+                  "verification slopes regressed over all nearby run points (one intercept per seed), not one secant; "
+                  "an explaining candidate's interval from two more points at +- a screening step");
+  c.app->add_flag("--independent-observables", o->independent,
+                  "treat the observables of one experiment as independent (the method before 2026-12-25; default: "
+                  "their correlation, estimated from the base runs and the lab's tests, enters every chi-square)");
   c.app->add_flag("--no-combinations", o->no_combinations, "do not try two-parameter combinations");
   c.app->add_option("--runs-dir", o->runs_dir,
                     "run records, reused and resumed (killed and restarted: no run is repeated)");
@@ -85,6 +89,7 @@ Subcommand addDiagnoseCommand(CLI::App& parent) {
     opt.alpha = o->alpha;
     opt.level = o->level;
     opt.regressed_slope = o->regressed_slope;
+    opt.independent_observables = o->independent;
     opt.combinations = !o->no_combinations;
     opt.runs.runs_dir = o->runs_dir;
     opt.runs.jobs = o->jobs;

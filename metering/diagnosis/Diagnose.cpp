@@ -187,9 +187,64 @@ class Evaluator {
     return p;
   }
 
+  /// The correlation of the observables of one test (one pile measured for
+  /// angle, height and radius: they scatter together), estimated once from
+  /// the base point and then fixed for the diagnosis: pooled over the base
+  /// runs' deviations from their means and, where an experiment lists the
+  /// same number n >= 2 of values for two observables (the i-th values from
+  /// the same test), the lab's; each group's deviations scaled by its own sd.
+  /// Observables of different experiments are independent (other piles).
+  /// With `independent`, the identity (the method before 2026-12-25).
+  void setCorrelation(const Point& base, bool independent) {
+    const auto J = static_cast<Eigen::Index>(obs_.size());
+    corr_ = Eigen::MatrixXd::Identity(J, J);
+    if (!independent)
+      for (Eigen::Index a = 0; a < J; ++a)
+        for (Eigen::Index b = a + 1; b < J; ++b) {
+          const Obs& oa = obs_[static_cast<size_t>(a)];
+          const Obs& ob = obs_[static_cast<size_t>(b)];
+          if (oa.e != ob.e) continue;
+          double sab = 0, saa = 0, sbb = 0;
+          auto add = [&](const std::vector<double>& x, const std::vector<double>& y) {
+            std::vector<double> xs, ys;  // the tests that gave both
+            for (size_t i = 0; i < x.size() && i < y.size(); ++i)
+              if (std::isfinite(x[i]) && std::isfinite(y[i])) {
+                xs.push_back(x[i]);
+                ys.push_back(y[i]);
+              }
+            const Stats sx = stats(xs), sy = stats(ys);
+            if (sx.n < 2 || !(sx.sd > 0) || !(sy.sd > 0)) return;
+            for (size_t i = 0; i < xs.size(); ++i) {
+              const double u = (xs[i] - sx.mean) / sx.sd, v = (ys[i] - sy.mean) / sy.sd;
+              sab += u * v;
+              saa += u * u;
+              sbb += v * v;
+            }
+          };
+          add(base.y[static_cast<size_t>(a)], base.y[static_cast<size_t>(b)]);
+          if (!oa.m->sd_given && !ob.m->sd_given && oa.m->values.size() == ob.m->values.size())
+            add(oa.m->values, ob.m->values);
+          if (saa > 0 && sbb > 0) corr_(a, b) = corr_(b, a) = sab / std::sqrt(saa * sbb);
+        }
+    // Keep it well conditioned: a correlation estimated from a few tests can
+    // be near-singular; shrink towards the identity until the smallest
+    // eigenvalue is at least 0.05.
+    const double floor = 0.05;
+    const double lmin = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(corr_).eigenvalues().minCoeff();
+    if (lmin < floor) {
+      const double lambda = (floor - lmin) / (1.0 - lmin);
+      corr_ = (1.0 - lambda) * corr_ + lambda * Eigen::MatrixXd::Identity(J, J);
+    }
+    corr_inv_ = corr_.inverse();
+  }
+  const Eigen::MatrixXd& correlation() const { return corr_; }
+  const Eigen::MatrixXd& correlationInverse() const { return corr_inv_; }
+
   Misfit misfit(const Point& p) const {
     Misfit mf;
     const double J = static_cast<double>(obs_.size());
+    Eigen::VectorXd z = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(obs_.size())), ze_all = z;
+    std::vector<bool> finite(obs_.size(), true);
     for (size_t j = 0; j < obs_.size(); ++j) {
       const Observable& m = *obs_[j].m;
       const Stats s = stats(p.y[j]);
@@ -213,16 +268,43 @@ class Evaluator {
         row.p = twoSidedP(row.z, row.dof);
         row.missed = row.p < opt_.alpha / J;
       }
-      mf.chi2 += std::isfinite(row.z) ? row.z * row.z : 1e6;
       // Normal-equivalent z of the row's t test, for the overall chi-square test.
       // (Below p = 1e-15 the quantile is not resolved in double: |z| itself, at least 8.)
       const double q = std::clamp(row.p, 0.0, 1.0);
       const double ze = q >= 1.0   ? 0.0
                         : q < 1e-15 ? std::max(8.0, std::isfinite(row.z) ? std::fabs(row.z) : 1e3)
                                     : studentTQuantile(1.0 - 0.5 * q, kInf);
-      mf.chi2_normal += ze * ze;
+      finite[j] = std::isfinite(row.z);
+      z[static_cast<Eigen::Index>(j)] = finite[j] ? row.z : 0.0;
+      ze_all[static_cast<Eigen::Index>(j)] = std::copysign(ze, finite[j] ? row.z : 1.0);
       mf.missed += row.missed ? 1 : 0;
       mf.rows.push_back(row);
+    }
+    // chi2 = z' C^-1 z over the rows with a value (C the observables'
+    // correlation), 1e6 for each row without; chi2_normal the same of the
+    // normal-equivalent z (chi-square on J dof for a model that fits).
+    std::vector<Eigen::Index> idx;
+    for (size_t j = 0; j < obs_.size(); ++j)
+      if (finite[j]) {
+        idx.push_back(static_cast<Eigen::Index>(j));
+      } else {
+        const double e = ze_all[static_cast<Eigen::Index>(j)];
+        mf.chi2 += 1e6;
+        mf.chi2_normal += e * e;
+      }
+    if (!idx.empty()) {
+      const auto n = static_cast<Eigen::Index>(idx.size());
+      Eigen::MatrixXd C(n, n);
+      Eigen::VectorXd a(n), b(n);
+      for (Eigen::Index u = 0; u < n; ++u) {
+        a[u] = z[idx[static_cast<size_t>(u)]];
+        b[u] = ze_all[idx[static_cast<size_t>(u)]];
+        for (Eigen::Index v = 0; v < n; ++v)
+          C(u, v) = corr_.size() ? corr_(idx[static_cast<size_t>(u)], idx[static_cast<size_t>(v)]) : (u == v ? 1.0 : 0.0);
+      }
+      const Eigen::LDLT<Eigen::MatrixXd> ldlt(C);
+      mf.chi2 += a.dot(ldlt.solve(a));
+      mf.chi2_normal += b.dot(ldlt.solve(b));
     }
     return mf;
   }
@@ -232,6 +314,7 @@ class Evaluator {
   const DiagnoseOptions& opt_;
   Runner& runner_;
   std::vector<Obs> obs_;
+  Eigen::MatrixXd corr_, corr_inv_;  // of the observables (setCorrelation); empty: independent
 };
 
 // ---------------------------------------------------------------- local linear models
@@ -241,23 +324,31 @@ struct LocalModel {
   Eigen::VectorXd anchor;
   Eigen::VectorXd r, V, dof;  // residual m - mu, its variance, Welch dof, per observable
   Eigen::MatrixXd G, Gse;     // sensitivities and their standard errors [J x k]
+  Eigen::MatrixXd Ci;         // inverse correlation of the observables (empty: independent)
 
+  /// e' D^-1 C^-1 D^-1 e, e = r - G dp, D = diag(sqrt(V + (dp Gse)^2)).
   double chi2(const Eigen::VectorXd& p) const {
     const Eigen::VectorXd dp = p - anchor;
-    double c = 0;
+    Eigen::VectorXd u(r.size());
     for (Eigen::Index j = 0; j < r.size(); ++j) {
       const double e = r[j] - G.row(j).dot(dp);
       double v = V[j];
       for (Eigen::Index q = 0; q < dp.size(); ++q) v += std::pow(dp[q] * Gse(j, q), 2);
-      c += e * e / v;
+      u[j] = e / std::sqrt(v);
     }
-    return c;
+    return Ci.size() ? u.dot(Ci * u) : u.squaredNorm();
   }
-  /// Weighted least squares (weights 1/V), then clamped to the ranges.
+  /// The weight matrix D^-1 C^-1 D^-1 at the anchor (D = diag(sqrt V)).
+  Eigen::MatrixXd weight() const {
+    const Eigen::VectorXd s = V.cwiseSqrt().cwiseInverse();
+    if (!Ci.size()) return Eigen::MatrixXd(s.cwiseProduct(s).asDiagonal());
+    return s.asDiagonal() * Ci * s.asDiagonal();
+  }
+  /// Generalised least squares (weight()), then clamped to the ranges.
   Eigen::VectorXd solve(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) const {
-    const Eigen::VectorXd w = V.cwiseInverse();
-    const Eigen::MatrixXd A = G.transpose() * w.asDiagonal() * G;
-    const Eigen::VectorXd b = G.transpose() * w.asDiagonal() * r;
+    const Eigen::MatrixXd W = weight();
+    const Eigen::MatrixXd A = G.transpose() * W * G;
+    const Eigen::VectorXd b = G.transpose() * W * r;
     Eigen::VectorXd dp = A.completeOrthogonalDecomposition().solve(b);
     Eigen::VectorXd p = anchor + dp;
     for (Eigen::Index q = 0; q < p.size(); ++q) p[q] = std::clamp(p[q], lo[q], hi[q]);
@@ -294,6 +385,7 @@ void fillResiduals(LocalModel& lm, const Evaluator& ev, const Point& at) {
     if (!std::isfinite(lm.V[j])) lm.V[j] = 1e300;  // no information from this observable
     lm.dof[j] = s.n >= 2 ? welchSatterthwaite(std::sqrt(m.varianceOfMean()), m.dof(), std::sqrt(us), s.n - 1.0) : 1.0;
   }
+  lm.Ci = ev.correlationInverse();
 }
 
 /// Sensitivity column q of lm from two run points (paired per seed).
@@ -324,7 +416,8 @@ void fillSensitivity(LocalModel& lm, Eigen::Index q, const Point& a, double pa, 
 /// Sensitivity column q of lm from the points `pts` (value, run point), all
 /// run with the same seeds (pairedSlope, per observable). With two points
 /// this is the paired secant of fillSensitivity.
-void fillSensitivityRegression(LocalModel& lm, Eigen::Index q, const std::vector<std::pair<double, const Point*>>& pts) {
+void fillSensitivityRegression(LocalModel& lm, Eigen::Index q, const std::vector<std::pair<double, const Point*>>& pts,
+                               bool curved = false) {
   const auto J = static_cast<Eigen::Index>(pts.front().second->y.size());
   if (lm.G.rows() != J) {
     lm.G = Eigen::MatrixXd::Zero(J, lm.anchor.size());
@@ -335,7 +428,7 @@ void fillSensitivityRegression(LocalModel& lm, Eigen::Index q, const std::vector
   for (Eigen::Index j = 0; j < J; ++j) {
     std::vector<std::vector<double>> y;
     for (const auto& pt : pts) y.push_back(pt.second->y[static_cast<size_t>(j)]);
-    const PairedSlope ps = pairedSlope(x, y);
+    const PairedSlope ps = curved ? pairedSlopeAt(x, y, x.front()) : pairedSlope(x, y);
     lm.G(j, q) = ps.dof >= 1 ? ps.slope : 0.0;
     lm.Gse(j, q) = ps.dof >= 1 ? ps.se : 0.0;
   }
@@ -426,6 +519,44 @@ PairedSlope pairedSlope(const std::vector<double>& x, const std::vector<std::vec
   out.slope = sxy / sxx;
   const double ss = std::max(0.0, syy - out.slope * sxy);  // residual sum of squares
   out.se = std::sqrt(ss / out.dof / sxx);
+  return out;
+}
+
+PairedSlope pairedSlopeAt(const std::vector<double>& x, const std::vector<std::vector<double>>& y, double x0) {
+  std::set<double> distinct(x.begin(), x.end());
+  if (x.size() != y.size() || distinct.size() < 3) return pairedSlope(x, y);
+  // Within each seed, the deviations from the seed's means of u = x - x0,
+  // w = u^2 and y (the seed's intercept drops out); then the 2 x 2 normal
+  // equations for (b, c) of y = a_seed + b u + c u^2. The slope at x0 is b.
+  const size_t R = y.front().size();
+  double suu = 0, suw = 0, sww = 0, suy = 0, swy = 0, syy = 0;
+  int values = 0, seeds = 0;
+  for (size_t r = 0; r < R; ++r) {
+    double mu = 0, mw = 0, my = 0;
+    int n = 0;
+    for (size_t k = 0; k < x.size(); ++k)
+      if (r < y[k].size() && std::isfinite(y[k][r])) {
+        const double u = x[k] - x0;
+        mu += u, mw += u * u, my += y[k][r], ++n;
+      }
+    if (n < 2) continue;
+    mu /= n, mw /= n, my /= n;
+    for (size_t k = 0; k < x.size(); ++k)
+      if (r < y[k].size() && std::isfinite(y[k][r])) {
+        const double u = x[k] - x0, du = u - mu, dw = u * u - mw, dy = y[k][r] - my;
+        suu += du * du, suw += du * dw, sww += dw * dw, suy += du * dy, swy += dw * dy, syy += dy * dy;
+      }
+    values += n;
+    ++seeds;
+  }
+  PairedSlope out;
+  out.dof = values - seeds - 2;
+  const double det = suu * sww - suw * suw;
+  if (seeds < 2 || out.dof < 1 || !(det > 1e-12 * suu * sww)) return pairedSlope(x, y);
+  out.slope = (sww * suy - suw * swy) / det;
+  const double c = (suu * swy - suw * suy) / det;
+  const double ss = std::max(0.0, syy - out.slope * suy - c * swy);  // residual sum of squares
+  out.se = std::sqrt(ss / out.dof * sww / det);
   return out;
 }
 
@@ -601,6 +732,11 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
 
   // The model as given.
   const Point p0 = ev.evaluate(base, "base");
+  ev.setCorrelation(p0, opt.independent_observables);
+  for (Eigen::Index a = 0; a < ev.correlation().rows(); ++a) {
+    d.correlation.emplace_back();
+    for (Eigen::Index b = 0; b < ev.correlation().cols(); ++b) d.correlation.back().push_back(ev.correlation()(a, b));
+  }
   d.before = ev.misfit(p0);
   for (size_t j = 0; j < ev.obs().size(); ++j)
     if (stats(p0.y[j]).n < 2)
@@ -719,7 +855,7 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
       if (ok) pts.emplace_back(s.p1, &s.pt1);
     }
     std::vector<Point> runs;
-    runs.reserve(kMaxVerifyRuns);  // pts holds pointers into it
+    runs.reserve(kMaxVerifyRuns + 3);  // pts holds pointers into it (the estimates, two flanks, a last estimate)
     double at = s.est;
     LocalModel lm;
     for (int iter = 0; iter < kMaxVerifyRuns; ++iter) {
@@ -797,14 +933,82 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
         break;
       at = next;
     }
+    // The interval's slope from runs on both sides of the verified point
+    // (regressed_slope, a candidate that explains the data): the response
+    // curves (the angle saturates in the rolling friction), so a slope
+    // regressed back to the base is steeper or flatter than the local one and
+    // biases both the estimate and the interval's width. Two more points, at
+    // the verified value +- a screening step, and the slope at the verified
+    // value from a quadratic over the points within that step
+    // (pairedSlopeAt): a central difference, curvature bias O(h^2). Where
+    // that moves the estimate, it is run once more.
+    if (opt.regressed_slope && f.explains && f.verified_at.size() == 1 && lm.G.rows() == static_cast<Eigen::Index>(J)) {
+      const double av = f.verified_at[0];
+      const double h = std::fabs(s.p1 - s.p0);
+      const Point* centre = nullptr;
+      for (const auto& q : pts)
+        if (q.first == av) centre = q.second;
+      for (const double x : {av - h, av + h}) {
+        if (!(x >= s.c->lo && x <= s.c->hi) || !centre) continue;
+        runs.push_back(ev.evaluate(withValues(base, {s.p}, Eigen::VectorXd::Constant(1, x)),
+                                   s.c->name + "=" + fmtValue(x) + " (slope)"));
+        bool valid = true;
+        for (const auto& y : runs.back().y) valid = valid && stats(y).n >= 2;
+        if (valid) pts.emplace_back(x, &runs.back());
+      }
+      std::vector<std::pair<double, const Point*>> near{{av, centre}};
+      for (const auto& q : pts)
+        if (q.first != av && std::fabs(q.first - av) <= 1.000001 * h) near.push_back(q);
+      if (centre && near.size() >= 3) {
+        LocalModel lf;
+        lf.anchor = Eigen::VectorXd::Constant(1, av);
+        fillResiduals(lf, ev, *centre);
+        fillSensitivityRegression(lf, 0, near, true);
+        if (lf.G.col(0).norm() > 0) {
+          lm = lf;
+          double next = lm.solve(lo, hi)[0];
+          Interval iv = profileInterval(lm, next, s.c->lo, s.c->hi, opt.level);
+          // The new slope moved the estimate by more than a quarter of the
+          // interval's half-width: run it there once more (re-anchored, the
+          // same slope), so that the reported value is where a run was.
+          if (std::fabs(next - av) > 0.25 * 0.5 * (iv.high - iv.low)) {
+            runs.push_back(ev.evaluate(withValues(base, {s.p}, Eigen::VectorXd::Constant(1, next)),
+                                       s.c->name + "=" + fmtValue(next)));
+            bool valid = true;
+            for (const auto& y : runs.back().y) valid = valid && stats(y).n >= 2;
+            if (valid) {
+              lm.anchor = Eigen::VectorXd::Constant(1, next);
+              fillResiduals(lm, ev, runs.back());
+              f.verified_at = {next};
+              f.after = ev.misfit(runs.back());
+              judge(f, 1, opt.alpha);
+              next = lm.solve(lo, hi)[0];
+              iv = profileInterval(lm, next, s.c->lo, s.c->hi, opt.level);
+            }
+          }
+          f.values = {next};
+          f.low = {iv.low};
+          f.high = {iv.high};
+          f.low_bounded = {iv.low_bounded};
+          f.high_bounded = {iv.high_bounded};
+        }
+      }
+    }
     final_models[i] = lm;
     f.score = f.after->chi2 + std::log(J);
     judge(f, 1, opt.alpha);
     d.candidates.push_back(f);
   }
 
-  // Two-parameter combinations of the three best screened singles.
-  std::optional<std::tuple<size_t, size_t, LocalModel, Point>> pair_cause;
+  // Two-parameter combinations of the three best screened singles, solved
+  // jointly with the screening slopes. Every pair whose prediction beats the
+  // best single by more than the tie margin is run, best predicted first,
+  // not only the best-predicted one: a linear prediction from single steps
+  // cannot rank pairs whose members' responses curve (docs/diagnosis.md,
+  // "The method on a known response"). (The singles' verified slopes in
+  // place of the screening ones named the pair less often there: 79 against
+  // 86 of 100.)
+  std::vector<std::pair<std::vector<std::string>, LocalModel>> pair_models;  // names, final local model
   if (opt.combinations && J >= 3 && screened.size() >= 2) {
     double best_single = kInf;
     for (const auto& f : d.candidates)
@@ -816,7 +1020,7 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
       Eigen::VectorXd est;
       double chi2;
     };
-    std::optional<Pair> best;
+    std::vector<Pair> pairs;
     const size_t top = std::min<size_t>(3, screened.size());
     for (size_t a = 0; a < top; ++a)
       for (size_t b = a + 1; b < top; ++b) {
@@ -835,23 +1039,24 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
         hi << screened[a].c->hi, screened[b].c->hi;
         const Eigen::VectorXd est = lm.solve(lo, hi);
         const double c2 = lm.chi2(est);
-        if (!best || c2 < best->chi2) best = Pair{a, b, lm, est, c2};
+        if (c2 + 2 * std::log(J) < best_single - opt.tie) pairs.push_back(Pair{a, b, lm, est, c2});
       }
-    if (best && best->chi2 + 2 * std::log(J) < best_single - opt.tie) {
-      const auto& A = screened[best->a];
-      const auto& B = screened[best->b];
+    std::stable_sort(pairs.begin(), pairs.end(), [](const Pair& x, const Pair& y) { return x.chi2 < y.chi2; });
+    for (const Pair& P : pairs) {
+      const auto& A = screened[P.a];
+      const auto& B = screened[P.b];
       const std::vector<Parameter> ps{A.p, B.p};
       const std::vector<std::string> names{A.c->name, B.c->name};
       Eigen::VectorXd lo(2), hi(2);
       lo << A.c->lo, B.c->lo;
       hi << A.c->hi, B.c->hi;
-      Eigen::VectorXd at = best->est;
+      Eigen::VectorXd at = P.est;
       CandidateFit f;
       f.names = names;
       f.parameters = {A.c->parameter, B.c->parameter};
-      f.chi2_linear = best->chi2;
+      f.chi2_linear = P.chi2;
       Point cur;
-      LocalModel lm = best->lm;
+      LocalModel lm = P.lm;
       for (int iter = 0; iter < kMaxVerifyRuns; ++iter) {
         cur = ev.evaluate(withValues(base, ps, at), pointLabel(names, at));
         bool valid = true;
@@ -865,14 +1070,13 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
           f.low_bounded = f.high_bounded = {false, false};
           break;
         }
-        // Re-anchor at the run point, keeping the screening sensitivities (a Newton step, no Broyden update).
+        // Re-anchor at the run point, keeping the slopes (a Newton step, no Broyden update).
         lm.anchor = at;
         fillResiduals(lm, ev, cur);
         f.verified_at = {at[0], at[1]};
         f.after = ev.misfit(cur);
         const Eigen::VectorXd next = lm.solve(lo, hi);
-        const Eigen::VectorXd w = lm.V.cwiseInverse();
-        const Eigen::MatrixXd C = (lm.G.transpose() * w.asDiagonal() * lm.G).completeOrthogonalDecomposition().pseudoInverse();
+        const Eigen::MatrixXd C = (lm.G.transpose() * lm.weight() * lm.G).completeOrthogonalDecomposition().pseudoInverse();
         const double c2 = lm.chi2(next);
         const double birge = lm.informative() > 2 ? std::max(1.0, c2 / (lm.informative() - 2)) : 1.0;
         const double t = tQuantile(0.5 * (1.0 + opt.level), lm.minDof());
@@ -897,7 +1101,7 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
       f.score = f.after->chi2 + 2 * std::log(J);
       judge(f, 2, opt.alpha);
       d.candidates.push_back(f);
-      pair_cause.emplace(best->a, best->b, lm, cur);
+      pair_models.emplace_back(names, lm);
     }
   }
 
@@ -920,11 +1124,15 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
   }
   // Ties: other explaining candidates within `tie` that do not nest the best one.
   const auto& B = d.candidates[*best];
-  auto nests = [](const CandidateFit& a, const CandidateFit& b) {
-    for (const auto& n : a.names)
-      if (std::find(b.names.begin(), b.names.end(), n) != b.names.end()) return true;
-    return false;
+  // a and b nest when one's parameters are a subset of the other's (a single
+  // inside a pair that holds it); two pairs that share one member do not:
+  // they are rival explanations.
+  auto subset = [](const CandidateFit& x, const CandidateFit& y) {
+    for (const auto& n : x.names)
+      if (std::find(y.names.begin(), y.names.end(), n) == y.names.end()) return false;
+    return true;
   };
+  auto nests = [&](const CandidateFit& a, const CandidateFit& b) { return subset(a, b) || subset(b, a); };
   for (size_t i = 0; i < d.candidates.size(); ++i) {
     const auto& c = d.candidates[i];
     if (i == *best || !c.after || !c.explains || nests(c, B)) continue;
@@ -1019,8 +1227,9 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
     if (C.names.size() == 1) {
       for (size_t i = 0; i < screened.size(); ++i)
         if (screened[i].c->name == C.names[0]) lmp = &final_models[i];
-    } else if (pair_cause) {
-      lmp = &std::get<2>(*pair_cause);
+    } else {
+      for (const auto& [names, lm] : pair_models)
+        if (names == C.names) lmp = &lm;
     }
     const auto k = static_cast<Eigen::Index>(C.names.size());
     for (size_t j = 0; lmp && j < Jn; ++j) {
@@ -1125,6 +1334,7 @@ nlohmann::json diagnosisJson(const MeasuredData& data, const DiagnoseOptions& op
   j["alpha"] = opt.alpha;
   j["level"] = opt.level;
   j["regressed_slope"] = opt.regressed_slope;
+  j["independent_observables"] = opt.independent_observables;
   j["misfit"] = misfitJson(d.before);
   j["chi2_before"] = num(d.before.chi2);
   j["candidates"] = nlohmann::json::array();
@@ -1133,6 +1343,7 @@ nlohmann::json diagnosisJson(const MeasuredData& data, const DiagnoseOptions& op
   if (d.cause) j["misfit_after"] = misfitJson(*d.candidates[*d.cause].after);
   j["best"] = d.best ? nlohmann::json(d.candidates[*d.best].label()) : nlohmann::json(nullptr);
   j["fit_p_before"] = num(d.before_fit_p);
+  j["observable_correlation"] = d.correlation;  // rows and columns in the order of "before"
   j["tied"] = nlohmann::json::array();
   for (size_t i : d.tied) j["tied"].push_back(d.candidates[i].label());
   if (d.recommendation)
@@ -1161,6 +1372,14 @@ std::string diagnosisText(const Diagnosis& d) {
     os << fmt::format("{:<38}  {:8.3f} +- {:<6.3f} ({})   {:8.3f} +- {:<6.3f} ({})   {:6.2f} {:7.1e}{}\n",
                       r.experiment + ": " + r.observable, r.measured_mean, r.measured_sd, r.measured_n, r.sim_mean,
                       r.sim_sd, r.sim_n, r.z, r.p, r.missed ? "  MISSED" : "");
+  // The correlations the chi-squares use (observables of one experiment).
+  std::string corr;
+  for (size_t a = 0; a < d.correlation.size(); ++a)
+    for (size_t b = a + 1; b < d.correlation[a].size(); ++b)
+      if (d.correlation[a][b] != 0.0 && a < d.before.rows.size() && b < d.before.rows.size())
+        corr += fmt::format("{}r({}, {}) = {:.2f}", corr.empty() ? "" : ", ", d.before.rows[a].observable,
+                            d.before.rows[b].observable, d.correlation[a][b]);
+  if (!corr.empty()) os << "correlation within a test (base runs and lab): " << corr << "\n";
   if (!d.candidates.empty()) {
     os << "\ncandidate                               value        interval                  score   explains\n";
     for (const auto& c : d.candidates) {

@@ -58,6 +58,12 @@ struct PairedSlope {
   int dof = 0;
 };
 PairedSlope pairedSlope(const std::vector<double>& x, const std::vector<std::vector<double>>& y);
+/// The slope at x0 of y = a_seed + b (x - x0) + c (x - x0)^2 fitted the same
+/// way (dof = values - seeds - 2): a response that curves between the run
+/// points does not bias it as it biases the straight line's (the angle
+/// saturates in the rolling friction). Fewer than three distinct x, or too
+/// few values: pairedSlope.
+PairedSlope pairedSlopeAt(const std::vector<double>& x, const std::vector<std::vector<double>>& y, double x0);
 
 struct Candidate {
   std::string name;
@@ -134,6 +140,11 @@ struct DiagnoseOptions {
   /// Verification slopes regressed over all nearby points (pairedSlope)
   /// instead of the paired secant to one (`--regressed-slope`).
   bool regressed_slope = false;
+  /// Treat the observables of one experiment as independent (the method
+  /// before 2026-12-25; `--independent-observables`). Default: their
+  /// correlation, estimated from the base runs and the lab's tests, enters
+  /// every chi-square (Evaluator::setCorrelation in Diagnose.cpp).
+  bool independent_observables = false;
   bool combinations = true;             ///< also try pairs of the best screened candidates
   double tie = 2.0;                     ///< score difference below which two candidates tie
   RunOptions runs;
@@ -146,6 +157,9 @@ struct Diagnosis {
   std::optional<size_t> cause;           ///< index into candidates
   std::optional<size_t> best;            ///< the best candidate that explains the data (also when tied)
   double before_fit_p = 1;               ///< overall test of the model as given (chi2_normal on J dof)
+  /// The observables' correlation every chi-square uses (row-major J x J;
+  /// the identity with independent_observables).
+  std::vector<std::vector<double>> correlation;
   std::vector<size_t> tied;              ///< candidates tied with the best (ambiguous)
   std::optional<Recommendation> recommendation;
   Gain gain;

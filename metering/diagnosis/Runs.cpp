@@ -170,6 +170,12 @@ std::filesystem::path Runner::paramsFile(const Model& m) {
 
 std::vector<RunOutcome> Runner::run(const std::vector<RunRequest>& requests) {
   std::vector<RunOutcome> out(requests.size());
+  if (opt_.surrogate) {
+    for (size_t k = 0; k < requests.size(); ++k)
+      out[k].record = opt_.surrogate(data_.experiments[requests[k].experiment], *requests[k].model, requests[k].seed);
+    made_ += static_cast<int>(requests.size());
+    return out;
+  }
   // Each distinct run once: requests with the same record file share it.
   struct Job {
     size_t experiment;

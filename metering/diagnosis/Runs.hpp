@@ -37,6 +37,12 @@ struct RunOptions {
   std::filesystem::path runs_dir;  ///< records and parameter files; empty: a temporary folder
   int jobs = 0;                    ///< runs at once (0: all cores), one thread each
   bool quiet = false;
+  /// A stand-in for the experiments: the record of experiment `e` under
+  /// model `m` with random seed `seed`, computed instead of simulated. For
+  /// tests of the method on a known response (docs/diagnosis.md, "The
+  /// method on a known response"); empty: the real experiments. Its records
+  /// are neither stored nor reused, and every request counts as a run made.
+  std::function<nlohmann::json(const Experiment& e, const Model& m, std::uint64_t seed)> surrogate;
 };
 
 /// Executes run requests in parallel (std::thread workers, each run on one

@@ -7,17 +7,20 @@
 //
 // The small scale (tests/data/diagnosis/small_piles.toml: 150 spheres at 1 %
 // stiffness, 2-5 s a run) tests the machinery, not the physics. Replicates
-// are fixed before running: 6 "lab" measurements, 4 runs per model point,
-// decisions at alpha = 0.05, 95 % intervals.
+// are fixed before running, the robust design (since 2026-12-25): 8 "lab"
+// measurements, 6 runs per model point, decisions at alpha = 0.001, 99 %
+// intervals, regressed verification slopes, the outside-the-catalogue
+// offset 30 mm, the tie's separation 2 se. The method's error rates under
+// this design are measured over 100-200 realizations of a known response
+// in the fast tier (test_diagnosis_method.cpp); here each test is one draw
+// of the real piles.
 //
-// Each slow test is one draw of a random experiment, and passes for the
-// draw the suite makes (a correct tool still misses a 95 % interval once in
-// twenty draws). Two variables measure that (docs/diagnosis.md, "Robustness
-// over realizations"): SEEDDEM_TEST_REALIZATION=k (default 0) shifts every
-// seed the tests use (the synthetic lab's, the runs', the hidden values'
-// draws); SEEDDEM_TEST_PROFILE=robust runs the candidate robust design: 8
-// lab values, 6 runs, alpha = 0.001, 99 % intervals, regressed verification
-// slopes, the outside-the-catalogue offset 30 mm, the tie's separation 2 se.
+// SEEDDEM_TEST_REALIZATION=k (default 0) shifts every seed the tests use
+// (the synthetic lab's, the runs', the hidden values' draws);
+// SEEDDEM_TEST_PROFILE=suite runs the design before 2026-12-25 (6 lab
+// values, 4 runs, alpha = 0.05, 95 %, secant slopes, offset 20 mm, tie
+// separation 3 se), whose power the known-response tests found too low
+// (docs/diagnosis.md, "The method on a known response").
 #include "dem/Types.hpp"
 #include "metering/scenario/Scenario.hpp"
 #include "metering/diagnosis/Diagnose.hpp"
@@ -70,10 +73,10 @@ void expectThrowContains(const std::function<void()>& f, const std::string& part
   }
 }
 
-/// The candidate robust design (SEEDDEM_TEST_PROFILE=robust), else the suite's.
+/// The robust design, unless SEEDDEM_TEST_PROFILE=suite (the design before 2026-12-25).
 bool robust() {
   const char* v = std::getenv("SEEDDEM_TEST_PROFILE");
-  return v && std::string(v) == "robust";
+  return !(v && std::string(v) == "suite");
 }
 const int kLab = robust() ? 8 : 6;             // synthetic measurements per observable
 const int kRuns = robust() ? 6 : 4;            // runs per model point
@@ -219,6 +222,52 @@ TEST(DiagnosisStats, PairedSlopeAgainstClosedFormsAndAnIndependentFit) {
   // Not resolved: one seed, or no spread in x.
   EXPECT_EQ(pairedSlope({0.2, 0.3}, {{1.0}, {2.0}}).dof, 0);
   EXPECT_EQ(pairedSlope({0.2, 0.2}, {{1.0, 2.0}, {2.0, 3.0}}).dof, 0);
+}
+
+// The slope at a point of a curving response (pairedSlopeAt): exact on a
+// quadratic with one intercept per seed (where the straight line's slope is
+// biased by the curvature), against Eigen's least squares on
+// [u | u^2 | one column per seed] with noise and a missing value, and the
+// straight line with only two distinct x.
+TEST(DiagnosisStats, PairedSlopeAtAPointAgainstAQuadraticAndAnIndependentFit) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<double> x{0.15, 0.225, 0.3, 0.375};
+  const std::vector<double> a{1.0, 5.0, -2.0};
+  const double x0 = 0.3;  // y = a_r + 2 (x - x0) - 40 (x - x0)^2: slope 2 at x0
+  std::vector<std::vector<double>> y(4, std::vector<double>(3));
+  for (size_t k = 0; k < 4; ++k)
+    for (size_t r = 0; r < 3; ++r) y[k][r] = a[r] + 2.0 * (x[k] - x0) - 40.0 * (x[k] - x0) * (x[k] - x0);
+  const auto e = pairedSlopeAt(x, y, x0);
+  EXPECT_NEAR(e.slope, 2.0, 1e-9);
+  EXPECT_NEAR(e.se, 0.0, 1e-5);
+  EXPECT_EQ(e.dof, 12 - 3 - 2);
+  EXPECT_GT(std::fabs(pairedSlope(x, y).slope - 2.0), 1.0);  // the line over the same points is far off
+  std::mt19937_64 g(11);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  for (auto& row : y)
+    for (double& v : row) v += noise(g);
+  y[0][1] = nan;
+  const auto n = pairedSlopeAt(x, y, x0);
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(11, 5);
+  Eigen::VectorXd b(11);
+  int row = 0;
+  for (size_t k = 0; k < 4; ++k)
+    for (size_t r = 0; r < 3; ++r) {
+      if (std::isnan(y[k][r])) continue;
+      A(row, 0) = x[k] - x0;
+      A(row, 1) = (x[k] - x0) * (x[k] - x0);
+      A(row, 2 + static_cast<int>(r)) = 1.0;
+      b(row++) = y[k][r];
+    }
+  const Eigen::VectorXd c = A.colPivHouseholderQr().solve(b);
+  const double rss = (A * c - b).squaredNorm();
+  EXPECT_NEAR(n.slope, c(0), 1e-9);
+  EXPECT_NEAR(n.se, std::sqrt(rss / (11 - 5) * (A.transpose() * A).inverse()(0, 0)), 1e-9);
+  EXPECT_EQ(n.dof, 6);
+  // Two distinct x: the straight line (pairedSlope) itself.
+  const std::vector<double> x2{0.2, 0.3, 0.3};
+  const std::vector<std::vector<double>> y2{{1.0, 2.0}, {1.5, 2.2}, {1.6, 2.1}};
+  EXPECT_EQ(pairedSlopeAt(x2, y2, 0.3).slope, pairedSlope(x2, y2).slope);
 }
 
 TEST(DiagnosisModel, TheCatalogueHoldsTheCandidatesOfTheIssue) {
