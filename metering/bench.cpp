@@ -1,6 +1,6 @@
 // seeddem_bench: throughput of the solver on settled piles (not a test).
 //   seeddem_bench [--quick] [--csv FILE] [--only CASE] [--steps N] [--threads LIST]
-//                 [--state-cache DIR] [--export-liggghts FILE]
+//                 [--state-cache DIR] [--export-liggghts FILE] [--reload]
 // Cases (issue #2): (a) 10 000 monodisperse spheres of 5 mm diameter settling
 // in a box, (b) 1 000 horse-tooth clumps (sizes sampled) settling, both at the
 // paper's seed stiffness (G = 1.37e8 Pa, rho = 1197 kg/m^3, nu = 0.4) against
@@ -167,8 +167,10 @@ int main(int argc, char** argv) {
   std::string csv, only, cache_dir, export_liggghts;
   long steps = 0;  // 0: 2 000 (200 with --quick)
   std::vector<int> thread_counts{1, 2};
+  bool reload = false;  // --reload: a fresh Simulation (saveState / loadState) before each timed run
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--quick")) quick = true;
+    else if (!std::strcmp(argv[i], "--reload")) reload = true;
     else if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv = argv[++i];
     else if (!std::strcmp(argv[i], "--only") && i + 1 < argc) only = argv[++i];
     else if (!std::strcmp(argv[i], "--state-cache") && i + 1 < argc) cache_dir = argv[++i];
@@ -181,11 +183,14 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: seeddem_bench [--quick] [--csv FILE] [--only CASE] [--steps N] [--threads 1,2]\n"
-                   "                     [--state-cache DIR] [--export-liggghts FILE]\n"
+                   "                     [--state-cache DIR] [--export-liggghts FILE] [--reload]\n"
                    "  --state-cache DIR  keep each settled state in DIR/CASE.state and start from it next\n"
                    "                     time (a restart file of this build; settled anew if it does not load)\n"
                    "  --export-liggghts FILE  write the settled spheres of the case (single-sphere bodies\n"
-                   "                     only; use with --only) as a LIGGGHTS data file, atom_style granular\n");
+                   "                     only; use with --only) as a LIGGGHTS data file, atom_style granular\n"
+                   "  --reload           before each timed run, move the state into a freshly built simulation\n"
+                   "                     (saveState / loadState: the same trajectory; tells a slowdown of the\n"
+                   "                     process memory from one of the state)\n");
       return 2;
     }
   }
@@ -285,6 +290,15 @@ box_max = [0.06, 0.06, 0.37]
                   export_liggghts.c_str());
     }
     for (int threads : thread_counts) {
+      if (reload) {
+        // The same state in a freshly built Simulation (bitwise the same run,
+        // Determinism.ARunSavedAndRestoredContinuesBitwise): separates a
+        // slowdown of the process's memory from one of the state itself.
+        std::stringstream st;
+        sim.saveState(st);
+        sim = metering::buildSimulation(s);
+        sim.loadState(st);
+      }
       sim.setThreads(threads);
       const long rebuilds0 = sim.neighborRebuilds();
       const Timing t = timeSteps(sim, steps);
