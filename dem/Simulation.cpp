@@ -111,47 +111,56 @@ inline uint64_t fnv1a(uint64_t h, const void* data, size_t n) {
 }  // namespace
 
 struct Simulation::Impl {
-  // Verlet list and per-pair history/results (index-aligned with `pairs`).
+  // Verlet list and per-pair history (index-aligned with `pairs`).
   std::vector<SpherePair> pairs;
   std::vector<kernels::ContactHistory> pair_history;
-  std::vector<PairDiag> pair_diag;   ///< the last step's normal force and overlap (valid where active)
   std::vector<uint8_t> pair_active;  ///< 1 where the pair touched at the last step
-  // The pair list is sorted by (i, j): sphere s is the i side of the pairs
-  // [row_start[s], row_start[s+1]) and the j side of pairs with a smaller i.
-  // The pair loop writes the i side of pair p to iside_result[p] (in list
-  // order) and the j side to jside_result[jside_slot[p]], where sphere s owns
-  // the slots [jside_start[s], jside_start[s+1]), one per pair it is the j
-  // side of, in pair order. The reduction of sphere s then reads both in
-  // sequence and adds them in pair order: its j sides, then its i sides, the
-  // same sums in the same order as the per-sphere entry list this replaced
-  // (2026-12-20: no per-entry touching bytes, no entry index per pair, a
-  // 32-byte diagnostic record instead of a 64-byte result slot), so
-  // trajectories are bitwise those of before.
-  // Invariant: a pair that did not touch at the last step has a zero history
-  // and zero results, so the reduction adds them without testing (x + 0 = x)
-  // and a pair that stays apart costs no write. Every sum has a fixed order,
-  // so the state does not depend on the thread count.
-  std::vector<int32_t> row_start, jside_start, jside_slot;
+  // The pairs that touched at the last step, compacted (2026-12-25): touch[k]
+  // is the list index of the k-th touching pair, in list order. The pair
+  // loop first finds them (a test of the positions per listed pair), then
+  // evaluates only them and writes the i side of touching pair k to
+  // iside_result[k] and the j side to jside_result[touch_jslot[k]]. The list
+  // is sorted by (i, j), so sphere s is the i side of the touching pairs
+  // [row_start[s], row_start[s+1]) and owns the j-side slots [jside_start[s],
+  // jside_start[s+1]), one per touching pair it is the j side of, in list
+  // order. The reduction of sphere s reads both in sequence and adds them in
+  // list order: its j sides, then its i sides. These are the sums, in the
+  // order, of the layout before (one slot per listed pair, zeros where apart):
+  // a sum that starts at +0 is never -0, so adding a +0 changed nothing, and
+  // leaving the zeros out gives bitwise the same trajectories while the
+  // reduction and the pair loop no longer touch the pairs that are apart
+  // (about half of the list on a settled bed of spheres, most of it for
+  // clumps). Every sum has a fixed order, so the state does not depend on
+  // the thread count.
+  // Invariant: a pair that did not touch at the last step has a zero history.
+  std::vector<int32_t> touch, touch_jslot;
+  std::vector<PairDiag> touch_diag;  ///< the last step's normal force and overlap, per touching pair
+  std::vector<int32_t> row_start, jside_start, jside_fill;
   std::vector<ForceTorque> iside_result, jside_result;
+  std::vector<std::vector<int32_t>> touch_part;  ///< per thread: its range's touching pairs
 
-  /// Rows, j-side slots (zeroed) and diagnostics (zeroed) for `pairs`.
-  void indexPairs(int32_t ns) {
-    pair_diag.assign(pairs.size(), PairDiag{});
+  /// Rows and j-side slots of the touching pairs `touch`; sizes the result
+  /// arrays (their values are the caller's to write).
+  void indexTouching(int32_t ns) {
+    const size_t nt = touch.size();
     row_start.assign(static_cast<size_t>(ns) + 1, 0);
     jside_start.assign(static_cast<size_t>(ns) + 1, 0);
-    for (const auto& p : pairs) {
-      ++row_start[static_cast<size_t>(p.i) + 1];
-      ++jside_start[static_cast<size_t>(p.j) + 1];
+    for (const int32_t p : touch) {
+      const SpherePair& sp = pairs[static_cast<size_t>(p)];
+      ++row_start[static_cast<size_t>(sp.i) + 1];
+      ++jside_start[static_cast<size_t>(sp.j) + 1];
     }
     for (int32_t s = 0; s < ns; ++s) {
       row_start[static_cast<size_t>(s) + 1] += row_start[static_cast<size_t>(s)];
       jside_start[static_cast<size_t>(s) + 1] += jside_start[static_cast<size_t>(s)];
     }
-    jside_slot.resize(pairs.size());
-    std::vector<int32_t> fill(jside_start.begin(), jside_start.end() - 1);
-    for (size_t p = 0; p < pairs.size(); ++p) jside_slot[p] = fill[static_cast<size_t>(pairs[p].j)]++;
-    iside_result.assign(pairs.size(), ForceTorque{});
-    jside_result.assign(pairs.size(), ForceTorque{});
+    jside_fill.assign(jside_start.begin(), jside_start.end() - 1);
+    touch_jslot.resize(nt);
+    for (size_t k = 0; k < nt; ++k)
+      touch_jslot[k] = jside_fill[static_cast<size_t>(pairs[static_cast<size_t>(touch[k])].j)]++;
+    iside_result.resize(nt);
+    jside_result.resize(nt);
+    touch_diag.resize(nt);
   }
   std::vector<Vec3> x_at_build;
   bool list_dirty = true;
@@ -426,7 +435,7 @@ void Simulation::computeForces() {
     im.pairs = std::move(fresh);
     im.pair_history = std::move(hist);
     im.pair_active = std::move(was_active);
-    im.indexPairs(ns);
+    im.touch.clear();  // list indices of the old list; the pair loop below finds the new ones
     im.x_at_build = spheres_.x;
     im.build_time = time_;
     im.wall_cached.assign(walls_.size(), 0);
@@ -469,42 +478,69 @@ void Simulation::computeForces() {
   // --- 2./3. sphere-sphere and sphere-wall contacts in one parallel region ---
   // Every contact is evaluated on its own (pairs by index, walls per block of
   // spheres) and written to its own slots, so the results do not depend on
-  // the thread count.
+  // the thread count. The pairs go in two passes: each thread finds the
+  // touching pairs of its contiguous range of the list (in list order, so
+  // the ranges in thread order are the list order), then the touching pairs
+  // are indexed (serial) and evaluated.
   const auto np = static_cast<int64_t>(im.pairs.size());
   const int32_t nblocks = (ns + kWallBlock - 1) / kWallBlock;
   std::swap(im.wall_blocks, im.wall_blocks_prev);
   im.wall_blocks.resize(walls_.empty() ? 0 : static_cast<size_t>(nblocks));
   const SphereView view{spheres_.x, spheres_.radius};
+  if (im.touch_part.size() < static_cast<size_t>(nt)) im.touch_part.resize(static_cast<size_t>(nt));
   size_t active = 0;
 #pragma omp parallel num_threads(nt) reduction(+ : active)
   {
-#pragma omp for schedule(static) nowait
-    for (int64_t p = 0; p < np; ++p) {
+    const auto team = static_cast<int64_t>(omp_get_num_threads());
+    const auto me = static_cast<int64_t>(omp_get_thread_num());
+    std::vector<int32_t>& part = im.touch_part[static_cast<size_t>(me)];
+    part.clear();
+    for (int64_t p = np * me / team; p < np * (me + 1) / team; ++p) {
       const SpherePair sp = im.pairs[static_cast<size_t>(p)];
       const auto i = static_cast<size_t>(sp.i), j = static_cast<size_t>(sp.j);
-      const Vec3 d = spheres_.x[i] - spheres_.x[j];
       const double ri = spheres_.radius[i], rj = spheres_.radius[j];
-      const double dist2 = d.squaredNorm();
+      const double dist2 = (spheres_.x[i] - spheres_.x[j]).squaredNorm();
       // Most listed pairs are apart: decide that from the positions alone.
       bool touching = dist2 < (ri + rj) * (ri + rj) && dist2 != 0.0;
-      const auto bi = static_cast<size_t>(spheres_.body[i]), bj = static_cast<size_t>(spheres_.body[j]);
-      double inv_m = 0.0;
-      if (touching) {
-        inv_m = bodies_.inv_mass[bi] + bodies_.inv_mass[bj];
-        touching = inv_m != 0.0;  // two fixed bodies exchange no force
-      }
-      kernels::ContactHistory& hist = im.pair_history[static_cast<size_t>(p)];
+      if (touching)  // two fixed bodies exchange no force
+        touching = bodies_.inv_mass[static_cast<size_t>(spheres_.body[i])] +
+                       bodies_.inv_mass[static_cast<size_t>(spheres_.body[j])] != 0.0;
       uint8_t& was = im.pair_active[static_cast<size_t>(p)];
       if (!touching) {
-        if (was) {  // keep the invariant: apart means zero history and zero results
+        if (was) {  // keep the invariant: apart means zero history
           was = 0;
-          hist = {};
-          im.iside_result[static_cast<size_t>(p)] = {};
-          im.jside_result[static_cast<size_t>(im.jside_slot[static_cast<size_t>(p)])] = {};
+          im.pair_history[static_cast<size_t>(p)] = {};
         }
         continue;
       }
       was = 1;
+      part.push_back(static_cast<int32_t>(p));
+    }
+#pragma omp for schedule(dynamic, 1) nowait
+    for (int32_t b = 0; b < static_cast<int32_t>(im.wall_blocks.size()); ++b) {
+      active += wallBlockContacts(b, view);
+    }
+#pragma omp barrier
+#pragma omp single
+    {
+      im.touch.clear();
+      for (int64_t t = 0; t < team; ++t)
+        im.touch.insert(im.touch.end(), im.touch_part[static_cast<size_t>(t)].begin(),
+                        im.touch_part[static_cast<size_t>(t)].end());
+      im.indexTouching(ns);
+    }
+    const auto nk = static_cast<int64_t>(im.touch.size());
+#pragma omp for schedule(static) nowait
+    for (int64_t k = 0; k < nk; ++k) {
+      const auto p = static_cast<size_t>(im.touch[static_cast<size_t>(k)]);
+      const SpherePair sp = im.pairs[p];
+      const auto i = static_cast<size_t>(sp.i), j = static_cast<size_t>(sp.j);
+      const Vec3 d = spheres_.x[i] - spheres_.x[j];
+      const double ri = spheres_.radius[i], rj = spheres_.radius[j];
+      const double dist2 = d.squaredNorm();
+      const auto bi = static_cast<size_t>(spheres_.body[i]), bj = static_cast<size_t>(spheres_.body[j]);
+      const double inv_m = bodies_.inv_mass[bi] + bodies_.inv_mass[bj];
+      kernels::ContactHistory& hist = im.pair_history[p];
       const double dist = std::sqrt(dist2);
       kernels::ContactInput c;
       c.n = d / dist;
@@ -536,19 +572,14 @@ void Simulation::computeForces() {
         c.I_roll = 1.0 / inv_I;
       }
       const kernels::ContactResult r = kernels::evaluate(pc, c, hist);
-      ++active;
       const Vec3 f = r.normal_force + r.tangential_force;  // on i
       // Torques about the sphere centres (lever + rolling).
-      im.iside_result[static_cast<size_t>(p)] = {f, (cp - spheres_.x[i]).cross(f) + r.roll_torque_i};
-      im.jside_result[static_cast<size_t>(im.jside_slot[static_cast<size_t>(p)])] = {-f, (cp - spheres_.x[j]).cross(-f) + r.roll_torque_j};
-      im.pair_diag[static_cast<size_t>(p)] = {r.normal_force, c.overlap};
-    }
-#pragma omp for schedule(dynamic, 1) nowait
-    for (int32_t b = 0; b < static_cast<int32_t>(im.wall_blocks.size()); ++b) {
-      active += wallBlockContacts(b, view);
+      im.iside_result[static_cast<size_t>(k)] = {f, (cp - spheres_.x[i]).cross(f) + r.roll_torque_i};
+      im.jside_result[static_cast<size_t>(im.touch_jslot[static_cast<size_t>(k)])] = {-f, (cp - spheres_.x[j]).cross(-f) + r.roll_torque_j};
+      im.touch_diag[static_cast<size_t>(k)] = {r.normal_force, c.overlap};
     }
   }
-  im.active_contacts = active;
+  im.active_contacts = active + im.touch.size();
 }
 
 size_t Simulation::wallBlockContacts(int32_t b, const SphereView& view) {
@@ -649,23 +680,29 @@ void Simulation::advanceBodies() {
     Vec3 fb = Vec3::Zero(), tb = Vec3::Zero();
     for (int32_t s = s0; s < s1; ++s) {
       const auto ss = static_cast<size_t>(s);
+      const auto j0 = static_cast<size_t>(im.jside_start[ss]), j1 = static_cast<size_t>(im.jside_start[ss + 1]);
+      const auto i0 = static_cast<size_t>(im.row_start[ss]), i1 = static_cast<size_t>(im.row_start[ss + 1]);
+      const Impl::WallBlock* wb = im.wall_blocks.empty() ? nullptr : &im.wall_blocks[static_cast<size_t>(s / kWallBlock)];
+      const auto local = static_cast<size_t>(s % kWallBlock);
+      const size_t w0 = wb ? static_cast<size_t>(wb->sphere_start[local]) : 0;
+      const size_t w1 = wb ? static_cast<size_t>(wb->sphere_start[local + 1]) : 0;
+      // A sphere without contacts adds (x_s - x_b) x 0 + 0 = +0 (finite
+      // positions) to sums that start at +0: nothing, so it is skipped (most
+      // spheres of a clump touch nothing).
+      if (j0 == j1 && i0 == i1 && w0 == w1) continue;
       Vec3 f = Vec3::Zero(), t = Vec3::Zero();
-      // Pair order: the pairs (k, s), k < s, then the pairs (s, j); zero where apart.
-      for (auto e = static_cast<size_t>(im.jside_start[ss]); e < static_cast<size_t>(im.jside_start[ss + 1]); ++e) {
+      // List order: the touching pairs (k, s), k < s, then the touching pairs (s, j).
+      for (size_t e = j0; e < j1; ++e) {
         f += im.jside_result[e].force;
         t += im.jside_result[e].torque;
       }
-      for (auto p = static_cast<size_t>(im.row_start[ss]); p < static_cast<size_t>(im.row_start[ss + 1]); ++p) {
+      for (size_t p = i0; p < i1; ++p) {
         f += im.iside_result[p].force;
         t += im.iside_result[p].torque;
       }
-      if (!im.wall_blocks.empty()) {
-        const Impl::WallBlock& wb = im.wall_blocks[static_cast<size_t>(s / kWallBlock)];
-        const auto local = static_cast<size_t>(s % kWallBlock);
-        for (auto k = static_cast<size_t>(wb.sphere_start[local]); k < static_cast<size_t>(wb.sphere_start[local + 1]); ++k) {
-          f += wb.slots[k].force;
-          t += wb.torque[k];
-        }
+      for (size_t k = w0; k < w1; ++k) {
+        f += wb->slots[k].force;
+        t += wb->torque[k];
       }
       fb += f;
       tb += (spheres_.x[ss] - bodies_.x[i]).cross(f) + t;
@@ -742,14 +779,14 @@ double Simulation::overlapEquivalentSpeed() const {
     const double u = 16.0 * E_star * std::sqrt(R_star) * std::pow(overlap, 2.5) / (15.0 * m_star);
     if (!(u <= v2max)) v2max = std::isnan(u) ? std::numeric_limits<double>::infinity() : u;
   };
-  for (size_t p = 0; p < im.pairs.size(); ++p) {
-    if (!im.pair_active[p]) continue;
-    const auto i = static_cast<size_t>(im.pairs[p].i), j = static_cast<size_t>(im.pairs[p].j);
+  for (size_t k = 0; k < im.touch.size(); ++k) {
+    const SpherePair& sp = im.pairs[static_cast<size_t>(im.touch[k])];
+    const auto i = static_cast<size_t>(sp.i), j = static_cast<size_t>(sp.j);
     const double ri = spheres_.radius[i], rj = spheres_.radius[j];
     const double E = materials_.pairUnchecked(spheres_.material[i], spheres_.material[j]).E_star;
     const auto bi = static_cast<size_t>(spheres_.body[i]), bj = static_cast<size_t>(spheres_.body[j]);
     if (bodies_.fixed[bi] && bodies_.fixed[bj]) continue;
-    keep(E, ri * rj / (ri + rj), reduced(bi, bj), im.pair_diag[p].overlap);
+    keep(E, ri * rj / (ri + rj), reduced(bi, bj), im.touch_diag[k].overlap);
   }
   for (const auto& blk : im.wall_blocks)
     for (size_t k = 0; k < blk.contacts.size(); ++k) {
@@ -784,11 +821,11 @@ double Simulation::potentialEnergy() const {
 void Simulation::collectContacts(std::vector<ContactRecord>& out) const {
   out.clear();
   const Impl& im = *impl_;
-  for (size_t p = 0; p < im.pairs.size(); ++p) {
-    if (!im.pair_active[p]) continue;
-    const PairDiag& d = im.pair_diag[p];
-    out.push_back({spheres_.body[static_cast<size_t>(im.pairs[p].i)], spheres_.body[static_cast<size_t>(im.pairs[p].j)],
-                   d.overlap, d.normal_force, im.iside_result[p].force - d.normal_force});
+  for (size_t k = 0; k < im.touch.size(); ++k) {
+    const SpherePair& sp = im.pairs[static_cast<size_t>(im.touch[k])];
+    const PairDiag& d = im.touch_diag[k];
+    out.push_back({spheres_.body[static_cast<size_t>(sp.i)], spheres_.body[static_cast<size_t>(sp.j)],
+                   d.overlap, d.normal_force, im.iside_result[k].force - d.normal_force});
   }
   for (const auto& blk : im.wall_blocks)
     for (size_t k = 0; k < blk.contacts.size(); ++k) {
@@ -836,13 +873,13 @@ void Simulation::saveState(std::ostream& out) const {
   std::vector<SpherePair> pairs;
   std::vector<kernels::ContactHistory> hist;
   std::vector<PairOut> results;
-  for (size_t p = 0; p < im.pairs.size(); ++p)
-    if (im.pair_active[p]) {
-      pairs.push_back(im.pairs[p]);
-      hist.push_back(im.pair_history[p]);
-      const ForceTorque& jr = im.jside_result[static_cast<size_t>(im.jside_slot[p])];
-      results.push_back({jr.force, jr.torque, im.pair_diag[p].normal_force, im.pair_diag[p].overlap});
-    }
+  for (size_t k = 0; k < im.touch.size(); ++k) {
+    const auto p = static_cast<size_t>(im.touch[k]);
+    pairs.push_back(im.pairs[p]);
+    hist.push_back(im.pair_history[p]);
+    const ForceTorque& jr = im.jside_result[static_cast<size_t>(im.touch_jslot[k])];
+    results.push_back({jr.force, jr.torque, im.touch_diag[k].normal_force, im.touch_diag[k].overlap});
+  }
   bin::putVec(out, pairs);
   bin::putVec(out, hist);
   bin::putVec(out, results);
@@ -913,11 +950,14 @@ void Simulation::loadStateUnchecked(std::istream& in) {
       throw InputError("a pair names a sphere that does not exist");
   if (!std::is_sorted(im.pairs.begin(), im.pairs.end()))
     throw InputError("the pair list is not sorted");
-  im.indexPairs(static_cast<int32_t>(ns));
+  im.touch.resize(im.pairs.size());
+  for (size_t p = 0; p < im.pairs.size(); ++p) im.touch[p] = static_cast<int32_t>(p);
+  im.indexTouching(static_cast<int32_t>(ns));
   for (size_t p = 0; p < im.pairs.size(); ++p) {
-    im.jside_result[static_cast<size_t>(im.jside_slot[p])] = {results[p].force_j, results[p].torque_j};
-    im.iside_result[p].force = -results[p].force_j;  // for collectContacts; the next step recomputes both
-    im.pair_diag[p] = {results[p].normal_force, results[p].overlap};
+    im.jside_result[static_cast<size_t>(im.touch_jslot[p])] = {results[p].force_j, results[p].torque_j};
+    // For collectContacts; the next step recomputes both sides.
+    im.iside_result[p] = {-results[p].force_j, Vec3::Zero()};
+    im.touch_diag[p] = {results[p].normal_force, results[p].overlap};
   }
   uint64_t nblk = 0;
   get(nblk, "the wall contacts");
