@@ -82,7 +82,7 @@ struct ContactResult {
 
 /// Normal slot: Hertz elastic + Tsuji damping, clamped at 0 (Fn >= 0); the
 /// cohesion slot (evaluate) subtracts its attraction after the clamp.
-inline double normalForce(const PairConstants& pc, const ContactInput& c, double vn, double* Sn_out) {
+[[gnu::always_inline]] inline double normalForce(const PairConstants& pc, const ContactInput& c, double vn, double* Sn_out) {
   const double Sn = hertzStiffness(pc.E_star, c.R_star, c.overlap);
   const double fe = hertzForce(pc.E_star, c.R_star, c.overlap);
   const double fd = -dampingCoefficient(pc.beta, Sn, c.m_star) * vn;
@@ -95,7 +95,7 @@ inline double normalForce(const PairConstants& pc, const ContactInput& c, double
 /// Coulomb limit mu_s Fn. The spring is first rotated into the current
 /// tangent plane (magnitude kept), then incremented by vt dt. When sliding,
 /// the spring is scaled back to the Coulomb limit and damping dropped.
-inline Vec3 tangentialForce(const PairConstants& pc, const ContactInput& c, const Vec3& vt, double fn,
+[[gnu::always_inline]] inline Vec3 tangentialForce(const PairConstants& pc, const ContactInput& c, const Vec3& vt, double fn,
                             Vec3& shear) {
   const double mag0 = shear.norm();
   if (mag0 > 0.0) {
@@ -190,8 +190,12 @@ inline bool rollingReadsInertia(const PairParameters& p) {
 /// Cohesion only adds the attraction to the net normal force; the tangential
 /// and rolling slots take the repulsive fn (docs/theory.md, "Linear
 /// cohesion"). With cohesion_energy_density = 0 no cohesion arithmetic runs,
-/// so results are bitwise those of the law without it.
-inline ContactResult evaluate(const PairConstants& pc, const ContactInput& c, ContactHistory& h) {
+/// so results are bitwise those of the law without it. Inlined into the
+/// simulation's pair and wall loops (the same arithmetic: no contraction or
+/// reassociation in this build, so trajectories are bitwise those of the
+/// call; the call passed a 200-byte input and a 150-byte result through memory).
+[[gnu::always_inline]] inline ContactResult evaluate(const PairConstants& pc, const ContactInput& c,
+                                                    ContactHistory& h) {
   ContactResult r;
   const double vn = c.v_rel.dot(c.n);
   const Vec3 vt = c.v_rel - vn * c.n;
