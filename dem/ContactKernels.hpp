@@ -14,9 +14,14 @@ namespace seeddem::dem::kernels {
 
 inline constexpr double kSqrt5over6 = 0.9128709291752768;  // sqrt(5/6)
 
-/// Hertz normal elastic force magnitude Fn = 4/3 E* sqrt(R*) d^(3/2) [N].
+/// Hertz normal elastic force magnitude Fn = 4/3 E* sqrt(R*) d^(3/2) [N],
+/// from sqrt(R*).
+inline double hertzForceFromRoot(double E_star, double sqrt_R_star, double overlap) {
+  return (4.0 / 3.0) * E_star * sqrt_R_star * overlap * std::sqrt(overlap);
+}
+/// The same from R* (the product in the same order: bitwise equal).
 inline double hertzForce(double E_star, double R_star, double overlap) {
-  return (4.0 / 3.0) * E_star * std::sqrt(R_star) * overlap * std::sqrt(overlap);
+  return hertzForceFromRoot(E_star, std::sqrt(R_star), overlap);
 }
 /// Hertz tangent normal stiffness Sn = dFn/dd = 2 E* sqrt(R* d) [N/m].
 inline double hertzStiffness(double E_star, double R_star, double overlap) {
@@ -63,6 +68,25 @@ struct ContactInput {
   double dt;           ///< [s]
 };
 
+/// A ContactInput with values the caller keeps at hand (the simulation:
+/// per listed pair and per body), so that the kernels do not recompute them
+/// for every contact and step. They must be the numbers the kernels' own
+/// expressions give (sqrt_R_star = std::sqrt(R_star), omega_i_norm =
+/// omega_i.norm(), ...): results are then bitwise those of a plain
+/// ContactInput (2026-12-25; the settled bed and the pinned pile of
+/// tests/dem/test_touching_pairs.cpp check it).
+struct ContactInputKept : ContactInput {
+  double sqrt_R_star;   ///< std::sqrt(R_star) [m^1/2]
+  double omega_i_norm;  ///< omega_i.norm() [rad/s]
+  double omega_j_norm;  ///< omega_j.norm() [rad/s]
+};
+inline double sqrtRStar(const ContactInput& c) { return std::sqrt(c.R_star); }
+inline double sqrtRStar(const ContactInputKept& c) { return c.sqrt_R_star; }
+inline double omegaINorm(const ContactInput& c) { return c.omega_i.norm(); }
+inline double omegaINorm(const ContactInputKept& c) { return c.omega_i_norm; }
+inline double omegaJNorm(const ContactInput& c) { return c.omega_j.norm(); }
+inline double omegaJNorm(const ContactInputKept& c) { return c.omega_j_norm; }
+
 /// Per-contact history carried between steps.
 struct ContactHistory {
   Vec3 shear = Vec3::Zero();  ///< tangential spring displacement [m]
@@ -82,9 +106,10 @@ struct ContactResult {
 
 /// Normal slot: Hertz elastic + Tsuji damping, clamped at 0 (Fn >= 0); the
 /// cohesion slot (evaluate) subtracts its attraction after the clamp.
-[[gnu::always_inline]] inline double normalForce(const PairConstants& pc, const ContactInput& c, double vn, double* Sn_out) {
+template <class In>
+[[gnu::always_inline]] inline double normalForce(const PairConstants& pc, const In& c, double vn, double* Sn_out) {
   const double Sn = hertzStiffness(pc.E_star, c.R_star, c.overlap);
-  const double fe = hertzForce(pc.E_star, c.R_star, c.overlap);
+  const double fe = hertzForceFromRoot(pc.E_star, sqrtRStar(c), c.overlap);
   const double fd = -dampingCoefficient(pc.beta, Sn, c.m_star) * vn;
   *Sn_out = Sn;
   const double f = fe + fd;
@@ -135,7 +160,8 @@ inline bool rollingReadsInertia(const PairParameters& p) {
 
 /// Rolling slot. Returns torques on i and j. Reads lever_i/lever_j and I_roll
 /// only where rollingReadsLevers / rollingReadsInertia say so.
-[[gnu::always_inline]] inline void rollingTorque(const PairConstants& pc, const ContactInput& c, double fn,
+template <class In>
+[[gnu::always_inline]] inline void rollingTorque(const PairConstants& pc, const In& c, double fn,
                                                 double Sn, Vec3& roll, Vec3& ti, Vec3& tj) {
   const double mu_r = pc.params.rolling_friction;
   ti.setZero();
@@ -147,10 +173,10 @@ inline bool rollingReadsInertia(const PairParameters& p) {
       return;
     case RollingModel::Standard: {
       // EDEM standard: each body feels -mu_r Fn R_i w_i/|w_i| with its own w.
-      const double wi = c.omega_i.norm();
+      const double wi = omegaINorm(c);
       if (wi > kTiny) ti = -mu_r * fn * c.lever_i * c.omega_i / wi;
       if (!c.j_is_wall) {
-        const double wj = c.omega_j.norm();
+        const double wj = omegaJNorm(c);
         if (wj > kTiny) tj = -mu_r * fn * c.lever_j * c.omega_j / wj;
       }
       return;
@@ -194,8 +220,8 @@ inline bool rollingReadsInertia(const PairParameters& p) {
 /// simulation's pair and wall loops (the same arithmetic: no contraction or
 /// reassociation in this build, so trajectories are bitwise those of the
 /// call; the call passed a 200-byte input and a 150-byte result through memory).
-[[gnu::always_inline]] inline ContactResult evaluate(const PairConstants& pc, const ContactInput& c,
-                                                    ContactHistory& h) {
+template <class In>
+[[gnu::always_inline]] inline ContactResult evaluate(const PairConstants& pc, const In& c, ContactHistory& h) {
   ContactResult r;
   const double vn = c.v_rel.dot(c.n);
   const Vec3 vt = c.v_rel - vn * c.n;
@@ -222,8 +248,8 @@ inline bool rollingReadsInertia(const PairParameters& p) {
 /// tests hold for one realization only (docs/diagnosis.md, "Robustness over
 /// realizations"); switching is one line in Simulation::computeForces and
 /// wallBlockContacts, measured 1.05-1.39x on bench (a) (docs/benchmarks.md).
-[[gnu::always_inline]] inline ContactResult evaluateFast(const PairConstants& pc, const ContactInput& c,
-                                                        ContactHistory& h) {
+template <class In>
+[[gnu::always_inline]] inline ContactResult evaluateFast(const PairConstants& pc, const In& c, ContactHistory& h) {
   ContactResult r;
   const Vec3& n = c.n;
   const double vn = c.v_rel.dot(n);

@@ -115,6 +115,14 @@ struct Simulation::Impl {
   std::vector<SpherePair> pairs;
   std::vector<kernels::ContactHistory> pair_history;
   std::vector<uint8_t> pair_active;  ///< 1 where the pair touched at the last step
+  /// Per listed pair, set at the list build: R* = ri rj / (ri + rj), its
+  /// square root and m* = 1 / (1/mi + 1/mj), the numbers the pair loop and
+  /// the kernel computed per contact and step before (bitwise the same).
+  struct PairKept {
+    double R_star, sqrt_R_star, m_star;
+  };
+  std::vector<PairKept> pair_kept;
+  std::vector<double> omega_norm;  ///< |omega| per body, set wherever omega is
   // The pairs that touched at the last step, compacted (2026-12-25): touch[k]
   // is the list index of the k-th touching pair, in list order. The pair
   // loop first finds them (a test of the positions per listed pair), then
@@ -233,6 +241,7 @@ int Simulation::addBody(const BodyInit& b) {
   bodies_.inertia.push_back(rho * t.unit_inertia);
   const Vec3 omega = b.fixed ? Vec3::Zero() : b.angular_velocity;
   bodies_.omega.push_back(omega);
+  impl_->omega_norm.push_back(omega.norm());
   bodies_.L.push_back(R * (rho * t.unit_inertia).cwiseProduct(R.transpose() * omega));
   bodies_.force.push_back(Vec3::Zero());
   bodies_.torque.push_back(Vec3::Zero());
@@ -375,6 +384,7 @@ void Simulation::setBodyVelocity(int b, const Vec3& v, const Vec3& omega) {
   if (bodies_.fixed.at(i)) return;
   bodies_.v[i] = v;
   bodies_.omega[i] = omega;
+  impl_->omega_norm[i] = omega.norm();
   const Mat3& R = impl_->R[i];
   bodies_.L[i] = R * bodies_.inertia[i].cwiseProduct(R.transpose() * omega);
 }
@@ -435,6 +445,15 @@ void Simulation::computeForces() {
     im.pairs = std::move(fresh);
     im.pair_history = std::move(hist);
     im.pair_active = std::move(was_active);
+    im.pair_kept.resize(im.pairs.size());
+    for (size_t p = 0; p < im.pairs.size(); ++p) {
+      const auto i = static_cast<size_t>(im.pairs[p].i), j = static_cast<size_t>(im.pairs[p].j);
+      const double ri = spheres_.radius[i], rj = spheres_.radius[j];
+      const double inv_m = bodies_.inv_mass[static_cast<size_t>(spheres_.body[i])] +
+                           bodies_.inv_mass[static_cast<size_t>(spheres_.body[j])];
+      const double R_star = ri * rj / (ri + rj);
+      im.pair_kept[p] = {R_star, std::sqrt(R_star), 1.0 / inv_m};  // inv_m = 0 (two fixed bodies): never read
+    }
     im.touch.clear();  // list indices of the old list; the pair loop below finds the new ones
     im.x_at_build = spheres_.x;
     im.build_time = time_;
@@ -539,19 +558,22 @@ void Simulation::computeForces() {
       const double ri = spheres_.radius[i], rj = spheres_.radius[j];
       const double dist2 = d.squaredNorm();
       const auto bi = static_cast<size_t>(spheres_.body[i]), bj = static_cast<size_t>(spheres_.body[j]);
-      const double inv_m = bodies_.inv_mass[bi] + bodies_.inv_mass[bj];
       kernels::ContactHistory& hist = im.pair_history[p];
       const double dist = std::sqrt(dist2);
-      kernels::ContactInput c;
+      const Impl::PairKept& kept = im.pair_kept[p];
+      kernels::ContactInputKept c;
       c.n = d / dist;
       c.overlap = ri + rj - dist;
       const Vec3 cp = spheres_.x[i] - (ri - 0.5 * c.overlap) * c.n;  // contact point
       const Vec3 ai = cp - bodies_.x[bi], aj = cp - bodies_.x[bj];
       c.v_rel = (bodies_.v[bi] + bodies_.omega[bi].cross(ai)) - (bodies_.v[bj] + bodies_.omega[bj].cross(aj));
-      c.R_star = ri * rj / (ri + rj);
-      c.m_star = 1.0 / inv_m;
+      c.R_star = kept.R_star;
+      c.sqrt_R_star = kept.sqrt_R_star;
+      c.m_star = kept.m_star;
       c.omega_i = bodies_.omega[bi];
       c.omega_j = bodies_.omega[bj];
+      c.omega_i_norm = im.omega_norm[bi];
+      c.omega_j_norm = im.omega_norm[bj];
       c.R_roll = c.R_star;
       c.j_is_wall = false;
       c.dt = dt;
@@ -628,16 +650,19 @@ size_t Simulation::wallBlockContacts(int32_t b, const SphereView& view) {
     ContactSlot& slot = blk.slots[k];
     if (bodies_.inv_mass[bi] == 0.0) continue;
     const double ri = spheres_.radius[i];
-    kernels::ContactInput c;
+    kernels::ContactInputKept c;
     c.n = wc.normal;
     c.overlap = wc.overlap;
     const Vec3 cp = spheres_.x[i] - (ri - 0.5 * c.overlap) * c.n;
     const Vec3 ai = cp - bodies_.x[bi];
     c.v_rel = bodies_.v[bi] + bodies_.omega[bi].cross(ai) - wc.wall_velocity;
     c.R_star = ri;
+    c.sqrt_R_star = std::sqrt(ri);
     c.m_star = bodies_.mass[bi];
     c.omega_i = bodies_.omega[bi];
     c.omega_j = wc.wall_angular_velocity;
+    c.omega_i_norm = im.omega_norm[bi];
+    c.omega_j_norm = c.omega_j.norm();
     c.R_roll = ri;
     c.j_is_wall = true;
     c.dt = dt;
@@ -726,6 +751,7 @@ void Simulation::advanceBodies() {
         renormalize(q);
         R = q.toRotationMatrix();
         bodies_.omega[i] = w;
+        im.omega_norm[i] = w.norm();
       } else {
         const Vec3 w0 = angularVelocity(R, I, L);
         Quat q_half = rotationFromVector(w0 * (0.5 * dt)) * q;
@@ -735,6 +761,7 @@ void Simulation::advanceBodies() {
         renormalize(q);
         R = q.toRotationMatrix();
         bodies_.omega[i] = angularVelocity(R, I, L);
+        im.omega_norm[i] = bodies_.omega[i].norm();
       }
     }
 
@@ -932,6 +959,8 @@ void Simulation::loadStateUnchecked(std::istream& in) {
   exact(bodies_.x, "body positions", nb);
   exact(bodies_.v, "body velocities", nb);
   exact(bodies_.omega, "angular velocities", nb);
+  im.omega_norm.resize(bodies_.omega.size());
+  for (size_t b = 0; b < bodies_.omega.size(); ++b) im.omega_norm[b] = bodies_.omega[b].norm();
   exact(bodies_.L, "angular momenta", nb);
   exact(bodies_.q, "orientations", nb);
   exact(spheres_.x, "sphere positions", ns);
