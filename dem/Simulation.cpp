@@ -452,7 +452,8 @@ void Simulation::computeForces() {
       const double inv_m = bodies_.inv_mass[static_cast<size_t>(spheres_.body[i])] +
                            bodies_.inv_mass[static_cast<size_t>(spheres_.body[j])];
       const double R_star = ri * rj / (ri + rj);
-      im.pair_kept[p] = {R_star, std::sqrt(R_star), 1.0 / inv_m};  // inv_m = 0 (two fixed bodies): never read
+      // Two fixed bodies (inv_m = 0) never touch in the pair loop: m* unused.
+      im.pair_kept[p] = {R_star, std::sqrt(R_star), inv_m != 0.0 ? 1.0 / inv_m : 0.0};
     }
     im.touch.clear();  // list indices of the old list; the pair loop below finds the new ones
     im.x_at_build = spheres_.x;
