@@ -33,6 +33,14 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 /// quarter of its interval's half-width); a point whose runs give no value
 /// is replaced by one halfway back.
 constexpr int kMaxVerifyRuns = 4;
+/// The flanking runs of an explaining candidate (regressed_slope) lie this
+/// many screening steps either side of its verified value. On the known
+/// response (docs/diagnosis.md, "The method on a known response") 1 step
+/// gave intervals too wide (74-65 % narrower than half the range), 2 steps
+/// named the effect less often (89 of 100) with more misses (5 of 94); 1.5
+/// held coverage and gave 81-89 % narrow intervals, on two independent sets
+/// of 100 realizations.
+constexpr double kFlankSteps = 1.5;
 
 // ---------------------------------------------------------------- helpers
 
@@ -944,12 +952,20 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
     // that moves the estimate, it is run once more.
     if (opt.regressed_slope && f.explains && f.verified_at.size() == 1 && lm.G.rows() == static_cast<Eigen::Index>(J)) {
       const double av = f.verified_at[0];
-      const double h = std::fabs(s.p1 - s.p0);
+      const double h = kFlankSteps * std::fabs(s.p1 - s.p0);
       const Point* centre = nullptr;
       for (const auto& q : pts)
         if (q.first == av) centre = q.second;
-      for (const double x : {av - h, av + h}) {
-        if (!(x >= s.c->lo && x <= s.c->hi) || !centre) continue;
+      // A flank beyond the range goes to the range's end, or, closer than
+      // h / 2 to the verified value there, to 2 h on the other side.
+      std::vector<double> flanks;
+      for (const double sgn : {-1.0, 1.0}) {
+        double x = std::clamp(av + sgn * h, s.c->lo, s.c->hi);
+        if (std::fabs(x - av) < 0.5 * h) x = av - sgn * 2.0 * h;
+        if (x >= s.c->lo && x <= s.c->hi) flanks.push_back(x);
+      }
+      for (const double x : flanks) {
+        if (!centre) continue;
         runs.push_back(ev.evaluate(withValues(base, {s.p}, Eigen::VectorXd::Constant(1, x)),
                                    s.c->name + "=" + fmtValue(x) + " (slope)"));
         bool valid = true;
@@ -957,8 +973,10 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
         if (valid) pts.emplace_back(x, &runs.back());
       }
       std::vector<std::pair<double, const Point*>> near{{av, centre}};
+      double reach = h;  // out to the farther flank
+      for (const double x : flanks) reach = std::max(reach, std::fabs(x - av));
       for (const auto& q : pts)
-        if (q.first != av && std::fabs(q.first - av) <= 1.000001 * h) near.push_back(q);
+        if (q.first != av && std::fabs(q.first - av) <= 1.000001 * reach) near.push_back(q);
       if (centre && near.size() >= 3) {
         LocalModel lf;
         lf.anchor = Eigen::VectorXd::Constant(1, av);

@@ -56,7 +56,7 @@ constexpr double kShared = 0.3;  // fraction of a pile's variance its seed share
 struct Surrogate {
   double lab_radius_offset_mm = 0.0;
 
-  static std::uint64_t mix(std::uint64_t h, std::uint64_t v) {  // splitmix64 step
+  static std::uint64_t mix(std::uint64_t h, std::uint64_t v) {  // hash combine, then the splitmix64 finalizer
     h ^= v + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
     h += 0x9e3779b97f4a7c15ull;
     h = (h ^ (h >> 30)) * 0xbf58476d1ce4e5b9ull;
@@ -99,6 +99,13 @@ struct Surrogate {
   }
 };
 
+/// SEEDDEM_TEST_REALIZATION=m (default 0) moves every test to the
+/// realizations 1000 m + k: an independent set of draws.
+std::uint64_t realization() {
+  const char* v = std::getenv("SEEDDEM_TEST_REALIZATION");
+  return v && *v ? std::stoull(v) : 0;
+}
+
 std::filesystem::path tempDir(const std::string& name) {
   auto d = std::filesystem::temp_directory_path() / ("seeddem_method_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(d);
@@ -116,6 +123,7 @@ struct Design {
 Diagnosis realize(const std::filesystem::path& templ, const std::vector<std::pair<std::string, std::string>>& effects,
                   const std::vector<std::string>& candidates, const Design& g, std::uint64_t k,
                   const Surrogate& sur, const std::filesystem::path& dir) {
+  k += 1000 * realization();
   SynthesizeOptions so;
   so.effects = effects;
   so.replicates = g.lab;
@@ -137,6 +145,7 @@ Diagnosis realize(const std::filesystem::path& templ, const std::vector<std::pai
 }
 
 double draw(std::uint64_t seed, std::uint64_t k, double lo, double hi) {
+  k += 1000 * realization();
   std::mt19937_64 g(seed + 7919 * k);
   return lo + (hi - lo) * std::uniform_real_distribution<double>(0.0, 1.0)(g);
 }
@@ -271,7 +280,7 @@ TEST(DiagnosisMethod, AHiddenRollingFrictionIsNamedAndCovered) {
       EXPECT_LE(misses, bound) << designName(g);
     }
     // Also fixed before running: >= 90 % of the named intervals narrower than
-    // half the range. The robust design gave 65 of 93 (2026-12-25): with 6
+    // half the range. The robust design gave 83 of 94 (2026-12-25): with 6
     // runs a point the data do not pin the slope of a curving response
     // closer, and an interval that is honest (the coverage above holds) is
     // that wide. Reported, not asserted (docs/diagnosis.md).
