@@ -26,9 +26,16 @@ target_compile_options(seeddem_options INTERFACE -Wall -Wextra -Wpedantic)
 if(SEEDDEM_WERROR)
   target_compile_options(seeddem_options INTERFACE -Werror)
 endif()
+# Sanitizer tier (issue 23, docs/reliability.md): AddressSanitizer (with
+# LeakSanitizer) and UndefinedBehaviorSanitizer; -fno-sanitize-recover makes
+# a UB report abort the process, so the test fails instead of printing and
+# passing. Build it without SEEDDEM_WERROR: GCC recommends against combining
+# -Werror with sanitizers (GCC 12 gives false -Wmaybe-uninitialized in
+# <regex> under -fsanitize=address); the Release build is the warnings gate.
+set(SEEDDEM_SANITIZE_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined)
 if(SEEDDEM_SANITIZE)
-  target_compile_options(seeddem_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
-  target_link_options(seeddem_options INTERFACE -fsanitize=address,undefined)
+  target_compile_options(seeddem_options INTERFACE ${SEEDDEM_SANITIZE_FLAGS} -fno-omit-frame-pointer)
+  target_link_options(seeddem_options INTERFACE ${SEEDDEM_SANITIZE_FLAGS})
 endif()
 if(SEEDDEM_NATIVE)
   target_compile_options(seeddem_options INTERFACE -march=native)

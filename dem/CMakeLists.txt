@@ -8,3 +8,9 @@ set_target_properties(seeddem_dem PROPERTIES EXPORT_NAME dem)
 target_include_directories(seeddem_dem PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
                                               $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/seeddem>)
 target_link_libraries(seeddem_dem PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE $<BUILD_INTERFACE:seeddem_options>)
+# A sanitizer build's static library calls into the sanitizer runtimes, so
+# whoever links it (the tests, seeddem, a find_package(seeddem) consumer of
+# an installed sanitizer build) links them too.
+if(SEEDDEM_SANITIZE)
+  target_link_options(seeddem_dem INTERFACE ${SEEDDEM_SANITIZE_FLAGS})
+endif()

@@ -18,8 +18,20 @@ set(SEEDDEM_SLOW_TEST_TIMEOUT 1800 CACHE STRING "CTest TIMEOUT [s] of each slow-
 
 # Environment of every test. OMP_WAIT_POLICY=PASSIVE: ctest -j runs several
 # test processes at once, and spinning threads of oversubscribed processes
-# slow each other down badly.
+# slow each other down badly. In a sanitizer build (SEEDDEM_SANITIZE=ON, the
+# sanitizer tier: docs/reliability.md) also the sanitizer options, which the
+# seeddem processes the tests start inherit: UBSan prints the stack of a
+# report (the build's -fno-sanitize-recover=undefined makes it abort the
+# test), ASan checks the order of static initialisation, and LeakSanitizer
+# reads tests/sanitizer/lsan.supp (third-party leaks only, each with its
+# reason).
 set(SEEDDEM_TEST_ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+if(SEEDDEM_SANITIZE)
+  list(APPEND SEEDDEM_TEST_ENVIRONMENT
+    "ASAN_OPTIONS=detect_leaks=1:check_initialization_order=1"
+    "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1"
+    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizer/lsan.supp")
+endif()
 
 # gtest_discover_tests flattens list-valued PROPERTIES: a value "fast;dem"
 # becomes two arguments and shifts every name/value pair after it (so LABELS
