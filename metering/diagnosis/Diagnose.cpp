@@ -964,8 +964,7 @@ Diagnosis diagnose(const MeasuredData& data, const DiagnoseOptions& opt) {
         if (std::fabs(x - av) < 0.5 * h) x = av - sgn * 2.0 * h;
         if (x >= s.c->lo && x <= s.c->hi) flanks.push_back(x);
       }
-      for (const double x : flanks) {
-        if (!centre) continue;
+      for (const double x : centre ? flanks : std::vector<double>{}) {
         runs.push_back(ev.evaluate(withValues(base, {s.p}, Eigen::VectorXd::Constant(1, x)),
                                    s.c->name + "=" + fmtValue(x) + " (slope)"));
         bool valid = true;

@@ -167,6 +167,13 @@ std::string verdictOf(const Diagnosis& d) {
   return d.cause ? fmt::format("{} {}", d.verdict, d.candidates[*d.cause].label()) : d.verdict;
 }
 
+/// " [verdict: count]" per verdict, for the printed summaries.
+std::string countsText(const std::map<std::string, int>& verdicts) {
+  std::string out;
+  for (const auto& [v, n] : verdicts) out += fmt::format(" [{}: {}]", v, n);
+  return out;
+}
+
 bool inside(const CandidateFit& c, size_t q, double h) { return c.low[q] <= h && h <= c.high[q]; }
 
 }  // namespace
@@ -269,8 +276,7 @@ TEST(DiagnosisMethod, AHiddenRollingFrictionIsNamedAndCovered) {
       narrow += c.high[0] - c.low[0] < 0.5 * 0.6;
     }
     const int bound = binomialQuantile(named, 1 - g.level, 0.999);
-    std::string vs;
-    for (const auto& [v, n] : verdicts) vs += fmt::format(" [{}: {}]", v, n);
+    const std::string vs = countsText(verdicts);
     std::printf("%s: named %d of %d, hidden value outside %d (bound %d), narrow %d;%s\n", designName(g).c_str(),
                 named, K, misses, bound, narrow, vs.c_str());
     if (asserted(g)) {
@@ -314,8 +320,7 @@ TEST(DiagnosisMethod, AHiddenTwoParameterCombinationIsNamedAndCovered) {
       for (size_t q = 0; q < 2; ++q) misses[q] += !inside(c, q, c.names[q] == "size_scale" ? s : mu);
     }
     const int bound = binomialQuantile(named, 1 - g.level, 0.999);
-    std::string vs;
-    for (const auto& [v, n] : verdicts) vs += fmt::format(" [{}: {}]", v, n);
+    const std::string vs = countsText(verdicts);
     std::printf("%s: pair named %d of %d, outside %d and %d (bound %d);%s\n", designName(g).c_str(), named, K,
                 misses[0], misses[1], bound, vs.c_str());
     if (asserted(g)) {
@@ -349,8 +354,7 @@ TEST(DiagnosisMethod, AnEffectOutsideTheCatalogueStaysUnexplained) {
       ++verdicts[verdictOf(d)];
       unexplained += d.verdict == "unexplained";
     }
-    std::string vs;
-    for (const auto& [v, n] : verdicts) vs += fmt::format(" [{}: {}]", v, n);
+    const std::string vs = countsText(verdicts);
     std::printf("%s: unexplained %d of %d;%s\n", designName(g).c_str(), unexplained, K, vs.c_str());
     if (asserted(g)) {
       EXPECT_GE(unexplained, 90) << designName(g);
